@@ -1,0 +1,37 @@
+# robench: two commands do all the set-up on a fresh machine.
+#   make run   create .venv if absent, install, run the main job
+#   make test  create .venv if absent, install, run the tests (what CI runs)
+#
+# TORCH_SPEC is installed before robench itself. The default takes PyTorch 2.13.0, which on the
+# development machine is a small CPU wheel on local disk; elsewhere pip takes the platform's
+# build of that release. Override it to choose another, e.g. `make test TORCH_SPEC=torch`.
+
+PYTHON ?= python3
+VENV ?= .venv
+TORCH_SPEC ?= torch==2.13.0
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.robench-installed
+PYTEST_ARGS ?= -m "not slow"
+
+.PHONY: run test install lint clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -c "import torch" 2>/dev/null || $(PY) -m pip install --quiet "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+run: $(STAMP)
+	$(VENV)/bin/robench list
+
+test: $(STAMP)
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+clean:
+	rm -rf $(VENV) build *.egg-info

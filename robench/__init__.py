@@ -1,0 +1,61 @@
+"""robench: a declarative benchmark harness for robust reinforcement learning.
+
+``import robench`` is light: the public names below are loaded on first use, and no plugin,
+torch or MuJoCo is imported until a task or method is asked for. Importing robench registers
+its tasks with Gymnasium (``gymnasium.make("robench/Hopper-v0", density=900.0)``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+__version__ = "0.1.0"
+
+# public name -> defining module; resolved lazily by __getattr__ (PEP 562).
+_LAZY = {
+    "Param": "robench.params",
+    "Box": "robench.params",
+    "Uniform": "robench.params",
+    "TruncatedNormal": "robench.params",
+    "DriftingStream": "robench.params",
+    "blocks": "robench.params",
+    "Task": "robench.task",
+    "make_task": "robench.api",
+    "list_tasks": "robench.api",
+    "metrics": "robench.metrics",
+    "params": "robench.params",
+    "registry": "robench.registry",
+}
+
+__all__ = sorted([*_LAZY, "__version__"])
+
+if TYPE_CHECKING:
+    from robench import metrics, params, registry
+    from robench.api import list_tasks, make_task
+    from robench.params import Box, DriftingStream, Param, TruncatedNormal, Uniform, blocks
+    from robench.task import Task
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        module = importlib.import_module(_LAZY[name])
+        value = module if module.__name__ == f"robench.{name}" else getattr(module, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'robench' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return __all__
+
+
+def _register_with_gymnasium() -> None:
+    try:
+        from robench._gym import register_envs
+    except ImportError:  # pragma: no cover - gymnasium is a hard dependency
+        return
+    register_envs()
+
+
+_register_with_gymnasium()

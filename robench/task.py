@@ -1,0 +1,102 @@
+"""The Task base: a family of environments indexed by physical parameters.
+
+A task declares its parameter ``space`` (the paper's range 𝒫), the ``uniform`` distribution over
+it (what DR-U, EPOpt and MRPO train on, paper Table 4) and ``dist``, the environment
+distribution D (paper Table 1) that the test set is drawn from and that DR-G, DB-UOR and DF-UOR
+train on. ``make_env(params)`` builds a Gymnasium env; the parameters of an episode are set at
+``reset(options={"params": {...}})`` and reported in ``info["params"]``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+from robench.params import Box, Distribution
+from robench.registry import did_you_mean
+
+if TYPE_CHECKING:
+    import gymnasium
+
+__all__ = ["Task"]
+
+
+class Task:
+    """Base class of a parametric task. Subclasses implement :meth:`make_env`.
+
+    Args:
+        name: Registry name (``"hopper"``).
+        version: Bumped whenever dynamics, ranges or reward change; part of every trial id.
+        space: The parameter box 𝒫.
+        uniform: Uniform distribution over ``space``.
+        dist: The environment distribution D over ``space``.
+        max_episode_steps: Step limit at which an episode is truncated.
+        description: One line for ``robench list``.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        version: int,
+        space: Box,
+        uniform: Distribution,
+        dist: Distribution,
+        max_episode_steps: int,
+        description: str = "",
+    ) -> None:
+        for d, label in ((uniform, "uniform"), (dist, "dist")):
+            if d.box != space:
+                raise ValueError(f"task {name!r}: {label} is not defined on the task's space")
+        self.name = name
+        self.version = int(version)
+        self.space = space
+        self.uniform = uniform
+        self.dist = dist
+        self.max_episode_steps = int(max_episode_steps)
+        self.description = description
+
+    @property
+    def id(self) -> str:
+        """Versioned id, e.g. ``"hopper-v0"``; results are keyed by it."""
+        return f"{self.name}-v{self.version}"
+
+    def check_params(self, params: Mapping[str, Any] | None) -> dict[str, float]:
+        """Validate a (possibly partial) params dict and return it as floats.
+
+        Missing names keep the env's nominal value. Values outside the box are allowed (robustness
+        studies test out-of-range environments) but must be finite and positive.
+
+        Raises:
+            KeyError: an unknown parameter name (with a did-you-mean).
+            ValueError: a value that is not a finite positive number.
+        """
+        if params is None:
+            return {}
+        if not isinstance(params, Mapping):
+            raise TypeError(
+                f"{self.name}: params must be a dict like {self.space.center()}, got {params!r}"
+            )
+        out: dict[str, float] = {}
+        for key, value in params.items():
+            if key not in self.space.names:
+                raise KeyError(
+                    f"{self.name} has no parameter {key!r}{did_you_mean(key, self.space.names)}"
+                )
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"{self.name}: {key} must be a number, got {value!r}") from None
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{self.name}: {key} must be finite and > 0, got {value!r}")
+            out[key] = v
+        return out
+
+    def make_env(
+        self, params: Mapping[str, float] | None = None, **kwargs: Any
+    ) -> gymnasium.Env:  # pragma: no cover - abstract
+        """A new env whose episodes use ``params`` unless ``reset`` is given others."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"<Task {self.id}: {', '.join(self.space.names)}>"

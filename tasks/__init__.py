@@ -1,0 +1,1 @@
+"""Task plugins: parametric environments (``mujoco.py``: the six robots of the UOR-RL paper)."""

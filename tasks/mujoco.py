@@ -1,0 +1,279 @@
+"""The six parametric MuJoCo robots of the UOR-RL paper, on Gymnasium MuJoCo v5.
+
+Ranges and distributions are the paper's (Table 1 for D, Table 4 for the uniform training
+distribution): density ρ ∈ [750, 1250] with D = N(1000, 83.3²), friction μ ∈ [0.5, 1.1] with
+D = N(0.8, 0.1²), both truncated to the range; for Reacher, body size ∈ [0.008, 0.05] with
+N(0.029, 0.007²) and body length ∈ [0.1, 0.13] with N(0.115, 0.005²).
+
+**Reacher erratum.** Table 1 prints Reacher's body length as N(0.015, 0.005²), whose mean lies
+far outside its own range [0.1, 0.13]. Every other row of the table has mean = range midpoint and
+std = range / 6, so the intended mean is 0.115; robench uses it.
+
+**How parameters act** (applied at ``reset`` from the nominal model cached at construction):
+
+- density: every body's mass *and* inertia are multiplied by ρ / 1000 (a relative scale: the v5
+  XMLs do not use density 1000, e.g. Ant's is 5 and HalfCheetah normalises its total mass),
+  then ``mujoco.mj_setConst`` recomputes the derived constants before the env's ``reset_model``.
+- friction: the sliding friction of *all* geoms, floor included, is set to μ. MuJoCo takes the
+  larger of the two geoms' values at a contact, so setting only the robot would leave the floor
+  in charge; with every geom at μ each contact has friction μ exactly.
+- Reacher body size / length: the radius of both links, and the length of both links (the
+  fingertip sits at the end of the second link, so a straight arm reaches 2 × length). The model
+  is rebuilt from the XML with ``mujoco.MjSpec``, so link masses and inertias follow the geometry.
+
+With no params an env is exactly the plain v5 env (same seed and actions give the same
+observations and rewards). Note that a set friction differs from the plain env even at μ = 0.8,
+because the plain envs carry several values (see each task's description).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+from collections.abc import Mapping
+from typing import Any
+
+from robench.params import Box, Param, TruncatedNormal, Uniform
+from robench.task import Task
+
+__all__ = ["MujocoTask", "ant", "half_cheetah", "hopper", "humanoid", "reacher", "walker2d"]
+
+DENSITY = Param("density", 750.0, 1250.0, "kg/m³", "scales every body's mass and inertia by ρ/1000")
+FRICTION = Param("friction", 0.5, 1.1, "", "sliding friction of every geom, floor included")
+BODY_SIZE = Param("body_size", 0.008, 0.05, "m", "radius of both arm links")
+BODY_LENGTH = Param("body_length", 0.1, 0.13, "m", "length of both arm links")
+
+NOMINAL_DENSITY = 1000.0
+
+
+def _parametric_class(base: type) -> type:
+    """A subclass of a Gymnasium MuJoCo env whose ``reset`` takes ``options={"params": ...}``.
+
+    A subclass rather than a wrapper: ``env.unwrapped`` is the parametric env itself (so
+    ``check_env`` sees it whole) and ``step`` costs one extra dict assignment, nothing more.
+    """
+    return _PARAMETRIC_CACHE.setdefault(
+        base, type(f"Parametric{base.__name__}", (_ParametricMixin, base), {})
+    )
+
+
+_PARAMETRIC_CACHE: dict[type, type] = {}
+
+
+class _ParametricMixin:
+    """Applies task parameters to a MuJoCo env at reset. Mixed in before the v5 env class."""
+
+    def __init__(self, task: MujocoTask, params: Mapping[str, float] | None, **kwargs: Any):
+        super().__init__(**kwargs)
+        self._task = task
+        self._default_params = task.check_params(params)
+        self._nominal_model = self.model
+        self._nominal_data = self.data
+        self._nominal = {
+            "body_mass": self.model.body_mass.copy(),
+            "body_inertia": self.model.body_inertia.copy(),
+            "geom_friction": self.model.geom_friction.copy(),
+        }
+        self._applied: dict[str, float] = {}  # what the model currently carries ({} = nominal)
+        self._episode_params: dict[str, float] = {}
+
+    @property
+    def params(self) -> dict[str, float]:
+        """The parameters of the current episode (``{}``: the plain env)."""
+        return dict(self._episode_params)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        params = (options or {}).get("params")
+        params = self._default_params if params is None else self._task.check_params(params)
+        if params != self._applied:
+            self._task.apply(self, params)
+            self._applied = dict(params)
+        self._episode_params = dict(params)
+        obs, info = super().reset(seed=seed, options=options)
+        info["params"] = dict(params)
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = super().step(action)
+        # a fresh dict each call: users may keep and modify what an env returns (check_env)
+        info["params"] = dict(self._episode_params)
+        return obs, reward, terminated, truncated, info
+
+
+class MujocoTask(Task):
+    """A Gymnasium MuJoCo v5 robot with physical parameters.
+
+    Args:
+        name: Registry name.
+        gym_name: The Gymnasium id stem (``"Hopper"``); the plain env is ``{gym_name}-v5`` and
+            robench registers ``robench/{gym_name}-v{version}``.
+        env_class: ``"module:Class"`` of the v5 env, imported on first ``make_env``.
+        space: The parameter box.
+        max_episode_steps: The v5 step limit.
+        description: One line, including the plain env's friction values.
+        version: Task version.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        gym_name: str,
+        env_class: str,
+        space: Box,
+        max_episode_steps: int,
+        description: str,
+        version: int = 0,
+    ) -> None:
+        super().__init__(
+            name,
+            version,
+            space,
+            uniform=Uniform(space),
+            dist=TruncatedNormal.centred(space),
+            max_episode_steps=max_episode_steps,
+            description=description,
+        )
+        self.gym_name = gym_name
+        self.env_class = env_class
+
+    @property
+    def gym_id(self) -> str:
+        """The id under which ``gymnasium.make`` builds this task."""
+        return f"robench/{self.gym_name}-v{self.version}"
+
+    @property
+    def plain_gym_id(self) -> str:
+        """The unmodified Gymnasium env this task wraps."""
+        return f"{self.gym_name}-v5"
+
+    def _base_class(self) -> type:
+        module, _, cls = self.env_class.partition(":")
+        return getattr(importlib.import_module(module), cls)
+
+    def make_unwrapped(self, params: Mapping[str, float] | None = None, **kwargs: Any):
+        """The parametric env without a time limit (what the rollout core steps)."""
+        return _parametric_class(self._base_class())(self, params, **kwargs)
+
+    def make_env(self, params: Mapping[str, float] | None = None, **kwargs: Any):
+        """A parametric env truncated at the task's step limit.
+
+        Args:
+            params: Default parameters of every episode, e.g. ``{"density": 900.0}``; a
+                ``reset(options={"params": ...})`` overrides them for that episode. ``None``: the
+                plain v5 env.
+            **kwargs: Passed to the v5 env (``render_mode``, ``frame_skip``, …).
+        """
+        from gymnasium.wrappers import TimeLimit
+
+        return TimeLimit(self.make_unwrapped(params, **kwargs), self.max_episode_steps)
+
+    def apply(self, env: Any, params: Mapping[str, float]) -> None:
+        """Set ``params`` on ``env``'s model, starting from its nominal values."""
+        import mujoco
+
+        model, nominal = env.model, env._nominal
+        scale = params.get("density", NOMINAL_DENSITY) / NOMINAL_DENSITY
+        model.body_mass[:] = nominal["body_mass"] * scale
+        model.body_inertia[:] = nominal["body_inertia"] * scale
+        model.geom_friction[:] = nominal["geom_friction"]
+        if "friction" in params:
+            model.geom_friction[:, 0] = params["friction"]
+        mujoco.mj_setConst(model, env.data)
+
+
+class ReacherTask(MujocoTask):
+    """Reacher: the parameters change geometry, so the model is rebuilt rather than edited."""
+
+    def apply(self, env: Any, params: Mapping[str, float]) -> None:
+        import mujoco
+
+        if not params:
+            env.model, env.data = env._nominal_model, env._nominal_data
+        else:
+            env.model = _reacher_model(
+                env.fullpath, params.get("body_size", 0.01), params.get("body_length", 0.1)
+            )
+            env.data = mujoco.MjData(env.model)
+        # The renderer holds the model it was built with; point it at the current one.
+        renderer = env.mujoco_renderer
+        if renderer.model is not env.model:
+            renderer.close()
+            renderer.model, renderer.data = env.model, env.data
+
+
+@functools.lru_cache(maxsize=512)
+def _reacher_model(xml_path: str, body_size: float, body_length: float):
+    """Compile Reacher with both links of radius ``body_size`` and length ``body_length``.
+
+    Cached: a test set or DB-UOR's blocks reuse the same few hundred geometries. MjModel is
+    only read by the envs (MjData carries the state), so sharing one compiled model is safe.
+    """
+    import mujoco
+
+    spec = mujoco.MjSpec.from_file(xml_path)
+    for link in ("link0", "link1"):
+        geom = spec.geom(link)
+        geom.fromto = [0.0, 0.0, 0.0, body_length, 0.0, 0.0]
+        geom.size = [body_size, 0.0, 0.0]
+    spec.body("body1").pos = [body_length, 0.0, 0.0]
+    spec.body("fingertip").pos = [body_length, 0.0, 0.0]
+    return spec.compile()
+
+
+def _density_friction_box() -> Box:
+    return Box((DENSITY, FRICTION))
+
+
+_ENVS = "gymnasium.envs.mujoco"
+
+hopper = MujocoTask(
+    "hopper",
+    "Hopper",
+    f"{_ENVS}.hopper_v5:HopperEnv",
+    _density_friction_box(),
+    1000,
+    "one-legged hopper; plain v5 friction: floor 1.0, torso/thigh/leg 0.9, foot 2.0",
+)
+half_cheetah = MujocoTask(
+    "half-cheetah",
+    "HalfCheetah",
+    f"{_ENVS}.half_cheetah_v5:HalfCheetahEnv",
+    _density_friction_box(),
+    1000,
+    "planar cheetah; plain v5 friction: 0.4 on every geom, floor included",
+)
+walker2d = MujocoTask(
+    "walker2d",
+    "Walker2d",
+    f"{_ENVS}.walker2d_v5:Walker2dEnv",
+    _density_friction_box(),
+    1000,
+    "planar biped; plain v5 friction: floor 0.7, body 0.9, both feet 1.9",
+)
+ant = MujocoTask(
+    "ant",
+    "Ant",
+    f"{_ENVS}.ant_v5:AntEnv",
+    _density_friction_box(),
+    1000,
+    "four-legged ant; plain v5 friction: 1.0 on every geom (XML density 5, scaled relatively)",
+)
+humanoid = MujocoTask(
+    "humanoid",
+    "Humanoid",
+    f"{_ENVS}.humanoid_v5:HumanoidEnv",
+    _density_friction_box(),
+    1000,
+    "3-D humanoid; plain v5 friction: 1.0 on every geom, floor included",
+)
+reacher = ReacherTask(
+    "reacher",
+    "Reacher",
+    f"{_ENVS}.reacher_v5:ReacherEnv",
+    Box((BODY_SIZE, BODY_LENGTH)),
+    50,
+    "two-link arm reaching a target; plain v5: link radius 0.01, links 0.1, fingertip at 0.11 "
+    "(no contacts, so friction does not apply)",
+)
+
+ALL = (hopper, half_cheetah, walker2d, ant, humanoid, reacher)
