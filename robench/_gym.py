@@ -16,6 +16,7 @@ GYM_NAMES = {
     "ant": "Ant",
     "humanoid": "Humanoid",
     "reacher": "Reacher",
+    "inverted-pendulum": "InvertedPendulum",
 }
 MAX_EPISODE_STEPS = {"reacher": 50}
 

@@ -13,7 +13,7 @@ import math
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from robench.params import Box, Distribution
+from robench.params import Box, Distribution, DriftingStream
 from robench.registry import did_you_mean
 
 if TYPE_CHECKING:
@@ -91,6 +91,11 @@ class Task:
                 raise ValueError(f"{self.name}: {key} must be finite and > 0, got {value!r}")
             out[key] = v
         return out
+
+    def stream(self, correlation: float) -> DriftingStream:
+        """The environment's own stream of parameters: consecutive draws from D that drift
+        slowly (what DF-UOR-RL observes; it never reads D itself)."""
+        return DriftingStream(self.dist, correlation)
 
     def make_env(
         self, params: Mapping[str, float] | None = None, **kwargs: Any

@@ -36,7 +36,16 @@ from typing import Any
 from robench.params import Box, Param, TruncatedNormal, Uniform
 from robench.task import Task
 
-__all__ = ["MujocoTask", "ant", "half_cheetah", "hopper", "humanoid", "reacher", "walker2d"]
+__all__ = [
+    "MujocoTask",
+    "ant",
+    "half_cheetah",
+    "hopper",
+    "humanoid",
+    "inverted_pendulum",
+    "reacher",
+    "walker2d",
+]
 
 DENSITY = Param("density", 750.0, 1250.0, "kg/m³", "scales every body's mass and inertia by ρ/1000")
 FRICTION = Param("friction", 0.5, 1.1, "", "sliding friction of every geom, floor included")
@@ -226,6 +235,16 @@ def _density_friction_box() -> Box:
 
 _ENVS = "gymnasium.envs.mujoco"
 
+# Not in the paper: a task PPO solves in a few thousand steps, for smoke tests and CI.
+inverted_pendulum = MujocoTask(
+    "inverted-pendulum",
+    "InvertedPendulum",
+    f"{_ENVS}.inverted_pendulum_v5:InvertedPendulumEnv",
+    _density_friction_box(),
+    1000,
+    "cart-pole balance (not in the paper: a quick sanity task); plain v5 friction 1.0",
+)
+
 hopper = MujocoTask(
     "hopper",
     "Hopper",
@@ -276,4 +295,4 @@ reacher = ReacherTask(
     "(no contacts, so friction does not apply)",
 )
 
-ALL = (hopper, half_cheetah, walker2d, ant, humanoid, reacher)
+PAPER_TASKS = (hopper, half_cheetah, walker2d, ant, humanoid, reacher)

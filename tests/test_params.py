@@ -41,6 +41,14 @@ def test_truncated_normal_is_the_papers_table_1():
     assert D.mass(BOX.low, BOX.high) == pytest.approx(1.0)
 
 
+def test_fast_truncated_normal_ppf_equals_scipy():
+    u = np.random.default_rng(0).random((2000, 2))
+    u[:3] = [[1e-12, 1e-12], [0.5, 0.5], [1 - 1e-12, 1 - 1e-12]]
+    for dist in (D, TruncatedNormal(BOX, (1200.0, 0.55), (30.0, 0.02))):  # off-centre: tails
+        expected = np.stack([m.ppf(u[:, i]) for i, m in enumerate(dist.marginals)], axis=1)
+        np.testing.assert_allclose(dist.ppf(u), expected, rtol=1e-7, atol=1e-9)
+
+
 def test_uniform_sample_and_mass():
     u = Uniform(BOX)
     x = u.sample(np.random.default_rng(0), 10000)

@@ -1,0 +1,42 @@
+"""Domain randomisation: plain PPO on environments drawn at random.
+
+- **DR-U** samples parameters uniformly over the task's range (the paper's Table 4 setting for
+  DR-U; Tobin et al., 2017).
+- **DR-G** samples them from the environment distribution D, the truncated Gaussian of Table 1
+  (the paper's DR-G baseline).
+
+Every episode has weight 1, so the update is the unweighted PPO objective: the expected return
+under the sampling distribution, i.e. E_0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from robench.method import Method, MethodConfig
+
+
+@dataclass
+class DRConfig(MethodConfig):
+    """Settings of DR-U and DR-G."""
+
+    episodes_per_round: int = 8
+    """Episodes per plan; the core repeats the plan until ``ppo.steps_per_iteration`` steps."""
+
+    def validate(self) -> None:
+        if self.episodes_per_round < 1:
+            raise ValueError(f"episodes_per_round: must be >= 1, got {self.episodes_per_round}")
+
+
+class DRUniform(Method):
+    """DR-U: domain randomisation with uniformly sampled parameters."""
+
+    Config = DRConfig
+    trains_on = "uniform"
+
+
+class DRGaussian(Method):
+    """DR-G: domain randomisation with parameters drawn from the environment distribution D."""
+
+    Config = DRConfig
+    trains_on = "dist"

@@ -1,0 +1,108 @@
+"""The Method base: a parameter plan and a weighting rule on the shared PPO core.
+
+A method decides *which environments* each iteration runs (:meth:`Method.plan`) and *how much
+each collected episode counts* in the update (:meth:`Method.weigh`); the PPO loop itself lives
+once, in :mod:`robench.ppo`. A new method is a subclass with a typed ``Config`` dataclass and
+one or both hooks, registered under a name by an entry point (group ``robench.methods``) or the
+``robench.registry.methods.register`` decorator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
+
+import numpy as np
+
+from robench.registry import did_you_mean
+
+if TYPE_CHECKING:
+    from robench.params import Distribution
+    from robench.ppo.rollout import Episode
+    from robench.task import Task
+
+__all__ = ["Method", "MethodConfig", "make_method"]
+
+
+@dataclass
+class MethodConfig:
+    """Settings of a method; subclasses add their own fields, each with a docstring."""
+
+    def validate(self) -> None:
+        """Raise ``ValueError("field: must be …, got …")`` for an invalid setting."""
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+
+class Method:
+    """Base class of every training method.
+
+    Class attributes:
+        Config: The method's config dataclass.
+        trains_on: ``"uniform"`` (the task's uniform distribution, Table 4) or ``"dist"`` (the
+            environment distribution D, Table 1): what the default :meth:`plan` samples.
+        uses_k: Whether the method optimises a preference degree k (``config.k``).
+    """
+
+    Config: ClassVar[type[MethodConfig]] = MethodConfig
+    trains_on: ClassVar[Literal["uniform", "dist"]] = "dist"
+    uses_k: ClassVar[bool] = False
+
+    def __init__(self, config: MethodConfig | Mapping[str, Any] | None = None) -> None:
+        if config is None:
+            config = self.Config()
+        elif isinstance(config, Mapping):
+            config = self.make_config(config)
+        elif not isinstance(config, self.Config):
+            raise TypeError(f"{type(self).__name__} needs a {self.Config.__name__}")
+        self.config = config
+        self.task: Task | None = None
+
+    @classmethod
+    def make_config(cls, values: Mapping[str, Any]) -> MethodConfig:
+        """Build the config from a dict; unknown keys get a did-you-mean error."""
+        names = [f.name for f in dataclasses.fields(cls.Config)]
+        for key in values:
+            if key not in names:
+                raise ValueError(f"{cls.__name__} has no setting {key!r}{did_you_mean(key, names)}")
+        return cls.Config(**values)
+
+    @property
+    def k(self) -> float | None:
+        """The preference degree the method optimises, or None for a baseline."""
+        return float(self.config.k) if self.uses_k else None
+
+    # --- hooks -----------------------------------------------------------------------------
+    def setup(self, task: Task, rng: np.random.Generator) -> None:
+        """Called once before training; keep what the method needs from the task."""
+        self.task = task
+
+    @property
+    def training_distribution(self) -> Distribution:
+        """The distribution the default plan samples (per :attr:`trains_on`)."""
+        assert self.task is not None, "setup() was not called"
+        return self.task.uniform if self.trains_on == "uniform" else self.task.dist
+
+    def plan(self, rng: np.random.Generator, iteration: int) -> list[dict[str, float]]:
+        """Parameters of this round's episodes. Default: ``episodes_per_round`` i.i.d. draws
+        from :attr:`training_distribution`."""
+        assert self.task is not None, "setup() was not called"
+        n = int(self.config.episodes_per_round)
+        return self.task.space.to_dicts(self.training_distribution.sample(rng, n))
+
+    def weigh(self, episodes: Sequence[Episode], iteration: int) -> np.ndarray:
+        """One weight ≥ 0 per episode, in plan order (0 drops the episode). Default: all 1."""
+        return np.ones(len(episodes))
+
+
+def make_method(name: str, config: Mapping[str, Any] | MethodConfig | None = None) -> Method:
+    """Instantiate the registered method ``name`` with ``config`` (a dict or its Config)."""
+    from robench.registry import methods
+
+    cls = methods.get(name)
+    if not (isinstance(cls, type) and issubclass(cls, Method)):
+        raise TypeError(f"method plugin {name!r} is not a robench.Method subclass")
+    return cls(config)

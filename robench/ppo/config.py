@@ -1,0 +1,97 @@
+"""Hyperparameters of the shared PPO core."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any, Literal
+
+__all__ = ["PPOConfig"]
+
+
+@dataclass
+class PPOConfig:
+    """Settings of the PPO core shared by every method (defaults follow SB3's MuJoCo PPO).
+
+    The paper tunes the actor and critic learning rates apart (appendix Tables 5–6), so they
+    are separate fields; both networks are trained by one Adam with two parameter groups.
+    """
+
+    hidden_sizes: tuple[int, ...] = (64, 64)
+    """Widths of the hidden layers of both the actor and the critic MLP."""
+    activation: Literal["tanh", "relu"] = "tanh"
+    """Hidden-layer nonlinearity."""
+    log_std_init: float = 0.0
+    """Initial log standard deviation of the state-independent Gaussian policy."""
+    actor_lr: float = 3e-4
+    """Adam learning rate of the actor (policy mean and log-std)."""
+    critic_lr: float = 3e-4
+    """Adam learning rate of the critic (value network)."""
+    gamma: float = 0.99
+    """Discount factor."""
+    gae_lambda: float = 0.95
+    """GAE λ: bias–variance trade-off of the advantage estimate."""
+    clip_range: float = 0.2
+    """PPO ratio clip ε."""
+    clip_range_vf: float | None = None
+    """Clip of the value update around the old value; None disables value clipping."""
+    ent_coef: float = 0.0
+    """Entropy bonus coefficient."""
+    vf_coef: float = 0.5
+    """Weight of the value loss in the joint loss."""
+    max_grad_norm: float = 0.5
+    """Global gradient-norm clip over actor and critic parameters."""
+    n_epochs: int = 10
+    """Passes over the kept samples per iteration."""
+    minibatch_size: int = 64
+    """Samples per gradient step; 0 means the full batch (the paper's baselines)."""
+    normalize_advantage: bool = True
+    """Standardise advantages over the kept samples before weighting them."""
+    target_kl: float | None = None
+    """Stop the epochs of an iteration early once the approximate KL exceeds this."""
+    normalize_obs: bool = True
+    """Running mean/std observation normalisation, saved with the policy."""
+    obs_clip: float = 10.0
+    """Normalised observations are clipped to ±obs_clip."""
+    num_envs: int = 8
+    """Environments stepped side by side in one process (batched policy inference)."""
+    steps_per_iteration: int = 2048
+    """Minimum env steps sampled per iteration: the method's plan is repeated until reached
+    (complete episodes only, so an iteration may exceed it). 0: one plan per iteration."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """Free-form notes saved with the config (ignored by the core)."""
+
+    def __post_init__(self) -> None:
+        self.hidden_sizes = tuple(int(h) for h in self.hidden_sizes)
+        checks = [
+            (self.actor_lr > 0 and self.critic_lr > 0, "learning rates must be > 0"),
+            (0 < self.gamma <= 1, "gamma must be in (0, 1]"),
+            (0 <= self.gae_lambda <= 1, "gae_lambda must be in [0, 1]"),
+            (self.clip_range > 0, "clip_range must be > 0"),
+            (self.n_epochs >= 1, "n_epochs must be >= 1"),
+            (self.minibatch_size >= 0, "minibatch_size must be >= 0 (0 = full batch)"),
+            (self.num_envs >= 1, "num_envs must be >= 1"),
+            (self.steps_per_iteration >= 0, "steps_per_iteration must be >= 0"),
+            (all(h > 0 for h in self.hidden_sizes), "hidden_sizes must be positive"),
+            (self.activation in ("tanh", "relu"), "activation must be 'tanh' or 'relu'"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(f"PPOConfig: {message}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of every field."""
+        d = asdict(self)
+        d["hidden_sizes"] = list(self.hidden_sizes)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> PPOConfig:
+        """Inverse of :meth:`to_dict`; unknown keys are an error that names the valid ones."""
+        names = {f.name for f in fields(cls)}
+        unknown = set(d) - names
+        if unknown:
+            from robench.registry import did_you_mean
+
+            key = sorted(unknown)[0]
+            raise ValueError(f"ppo: unknown setting {key!r}{did_you_mean(key, names)}")
+        return cls(**d)

@@ -1,0 +1,135 @@
+"""The saved :class:`Policy`: the actor-critic network, its observation normaliser and the
+action bounds, in one ``policy.npz`` file that needs only numpy to load and run."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from robench.ppo.network import LOG_2PI, ActorCritic
+
+__all__ = ["LOG_2PI", "Policy", "RunningMeanStd"]
+
+FORMAT = "robench-policy-1"
+
+
+class RunningMeanStd:
+    """Running mean and variance of observations (parallel-batch update, Chan et al.).
+
+    Args:
+        shape: Observation shape.
+        epsilon: Initial pseudo-count, so the first update does not divide by zero.
+    """
+
+    def __init__(self, shape: tuple[int, ...], epsilon: float = 1e-4) -> None:
+        self.mean = np.zeros(shape, dtype=np.float64)
+        self.var = np.ones(shape, dtype=np.float64)
+        self.count = float(epsilon)
+
+    def update(self, x: np.ndarray) -> None:
+        """Fold a batch ``(n, *shape)`` into the statistics."""
+        x = np.asarray(x, dtype=np.float64)
+        batch_mean, batch_var, n = x.mean(axis=0), x.var(axis=0), x.shape[0]
+        delta = batch_mean - self.mean
+        total = self.count + n
+        self.mean = self.mean + delta * n / total
+        m2 = self.var * self.count + batch_var * n + delta**2 * self.count * n / total
+        self.var = m2 / total
+        self.count = total
+
+
+class Policy:
+    """A policy as deployed: ``act(obs)`` normalises, runs the actor and clips to the bounds.
+
+    Args:
+        net: The actor-critic.
+        obs_rms: Observation statistics, or None when observations are not normalised.
+        action_low: Lower action bounds ``(act_dim,)``.
+        action_high: Upper action bounds ``(act_dim,)``.
+        obs_clip: Normalised observations are clipped to ±obs_clip.
+    """
+
+    def __init__(
+        self,
+        net: ActorCritic,
+        obs_rms: RunningMeanStd | None,
+        action_low: np.ndarray,
+        action_high: np.ndarray,
+        obs_clip: float = 10.0,
+    ) -> None:
+        self.net = net
+        self.obs_rms = obs_rms
+        self.action_low = np.asarray(action_low, dtype=np.float64)
+        self.action_high = np.asarray(action_high, dtype=np.float64)
+        self.obs_clip = float(obs_clip)
+
+    @classmethod
+    def create(cls, obs_dim: int, act_dim: int, low, high, config, rng) -> Policy:
+        """A freshly initialised policy for a ``PPOConfig``."""
+        net = ActorCritic(
+            obs_dim, act_dim, config.hidden_sizes, config.activation, config.log_std_init, rng
+        )
+        rms = RunningMeanStd((obs_dim,)) if config.normalize_obs else None
+        return cls(net, rms, low, high, config.obs_clip)
+
+    def normalizer(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(mean, std)`` of the frozen normaliser, or None."""
+        if self.obs_rms is None:
+            return None
+        return self.obs_rms.mean.copy(), np.sqrt(self.obs_rms.var + 1e-8)
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        """Observations as the network sees them: ``clip((obs − μ)/√(σ² + 1e-8), ±obs_clip)``."""
+        obs = np.asarray(obs, dtype=np.float64)
+        if self.obs_rms is None:
+            return obs
+        mean, std = self.normalizer()
+        return np.clip((obs - mean) / std, -self.obs_clip, self.obs_clip)
+
+    def act(
+        self, obs: np.ndarray, deterministic: bool = True, rng: np.random.Generator | None = None
+    ) -> np.ndarray:
+        """Actions for a batch ``(n, obs_dim)`` (or one ``(obs_dim,)``), clipped to the bounds."""
+        single = np.ndim(obs) == 1
+        mean = self.net.mean(self.normalize(np.atleast_2d(obs)))
+        if not deterministic:
+            if rng is None:
+                raise ValueError("stochastic actions need an rng")
+            mean = mean + np.exp(self.net.params["log_std"]) * rng.standard_normal(mean.shape)
+        a = np.clip(mean, self.action_low, self.action_high)
+        return a[0] if single else a
+
+    # --- persistence -----------------------------------------------------------------------
+    def save(self, path: str | Path) -> None:
+        """Write the policy to ``path`` (``.npz``; loads with numpy alone)."""
+        meta = {
+            "format": FORMAT,
+            "arch": self.net.arch(),
+            "obs_clip": self.obs_clip,
+            "rms_count": None if self.obs_rms is None else self.obs_rms.count,
+        }
+        arrays = {
+            "flat": self.net.flat,
+            "action_low": self.action_low,
+            "action_high": self.action_high,
+        }
+        if self.obs_rms is not None:
+            arrays.update(obs_mean=self.obs_rms.mean, obs_var=self.obs_rms.var)
+        with open(path, "wb") as f:
+            np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Policy:
+        """Read a policy written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"])) if "meta" in z else {}
+            if meta.get("format") != FORMAT:
+                raise ValueError(f"{path} is not a robench policy file ({FORMAT})")
+            net = ActorCritic.from_arch(meta["arch"], z["flat"])
+            rms = None
+            if meta["rms_count"] is not None:
+                rms = RunningMeanStd(z["obs_mean"].shape)
+                rms.mean, rms.var, rms.count = z["obs_mean"], z["obs_var"], meta["rms_count"]
+            return cls(net, rms, z["action_low"], z["action_high"], meta["obs_clip"])

@@ -1,0 +1,245 @@
+"""Episode rollouts over a batch of environments in one process.
+
+Every planned episode runs to completion (termination, or truncation at the task's step limit)
+on one of ``num_envs`` envs stepped side by side; the policy is evaluated once per step for all
+active envs. Samples are gathered in large per-step arrays and reordered once at the end so
+that each episode's samples are contiguous and episodes appear in plan order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robench.ppo.policy import LOG_2PI, Policy
+
+__all__ = ["Batch", "Episode", "collect"]
+
+
+@dataclass
+class Episode:
+    """One complete episode.
+
+    Attributes:
+        params: The environment parameters it ran under.
+        ret: Undiscounted return (sum of rewards).
+        length: Number of steps (samples).
+        terminated: True if it reached a terminal state, False if truncated at the step limit.
+        index: Its position in the plan (the order methods see episodes in).
+        start: Offset of its first sample in the :class:`Batch` arrays.
+    """
+
+    params: dict[str, float]
+    ret: float
+    length: int
+    terminated: bool
+    index: int
+    start: int = 0
+
+    @property
+    def stop(self) -> int:
+        """One past the offset of its last sample."""
+        return self.start + self.length
+
+
+@dataclass
+class Batch:
+    """The samples of one iteration, episode by episode (``T`` samples, ``E`` episodes).
+
+    Attributes:
+        episodes: ``E`` episodes in plan order.
+        obs: ``(T, obs_dim)`` observations *as the policy saw them* (normalised).
+        raw_obs: ``(T, obs_dim)`` raw observations (for the normaliser's statistics).
+        actions: ``(T, act_dim)`` sampled actions, before clipping to the bounds.
+        logp: ``(T,)`` log-probability of each action under the rollout policy.
+        values: ``(T,)`` critic values.
+        rewards: ``(T,)`` rewards.
+        episode_id: ``(T,)`` index of each sample's episode.
+        last_values: ``(E,)`` value of the state after the last step (0 when terminated).
+    """
+
+    episodes: list[Episode]
+    obs: np.ndarray
+    raw_obs: np.ndarray
+    actions: np.ndarray
+    logp: np.ndarray
+    values: np.ndarray
+    rewards: np.ndarray
+    episode_id: np.ndarray
+    last_values: np.ndarray = field(repr=False)
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.rewards.shape[0])
+
+    @property
+    def returns(self) -> np.ndarray:
+        """``(E,)`` undiscounted return of each episode."""
+        return np.array([e.ret for e in self.episodes])
+
+
+def collect(
+    envs: Sequence,
+    policy: Policy,
+    plan: Sequence[dict[str, float]] | Callable[[], Sequence[dict[str, float]]],
+    max_episode_steps: int,
+    *,
+    rng: np.random.Generator | None,
+    reset_seeds: Sequence[int] | np.random.Generator,
+    min_steps: int = 0,
+    deterministic: bool = False,
+    record: bool = True,
+) -> Batch:
+    """Run planned episodes to completion and return their samples.
+
+    Args:
+        envs: Unwrapped parametric envs (no time limit of their own); at most ``len(envs)``
+            episodes run at once.
+        policy: The policy to run; its weights and normaliser are frozen for the rollout.
+        plan: The parameters of each episode, in order; or a callable returning the next round
+            of them, called again (when the queue runs dry) until ``min_steps`` steps have been
+            sampled. A round once started always runs to its end, so that a method sees every
+            episode it planned.
+        max_episode_steps: Step limit; an episode that reaches it is truncated and bootstrapped.
+        rng: Source of the action noise (unused when ``deterministic``).
+        reset_seeds: Seed of each episode's ``reset`` (one per planned episode, so an episode's
+            initial state does not depend on which env ran it), or a Generator to draw them.
+        min_steps: With a callable ``plan``: keep pulling rounds until this many steps.
+        deterministic: Take the mean action (evaluation).
+        record: Keep the samples for an update; when False only episode returns and lengths are
+            kept (evaluation), and the sample arrays are empty.
+
+    Returns:
+        The :class:`Batch`, episodes in plan order.
+    """
+    next_round = plan if callable(plan) else None
+    queue: list[dict[str, float]] = list(next_round() if next_round else plan)
+    if not queue:
+        raise ValueError("collect: empty plan")
+    seed_rng = reset_seeds if isinstance(reset_seeds, np.random.Generator) else None
+    if seed_rng is None and (next_round is not None or len(reset_seeds) != len(queue)):
+        raise ValueError("collect: need one reset seed per planned episode (or a Generator)")
+    if not deterministic and rng is None:
+        raise ValueError("collect: stochastic rollouts need an rng")
+    net = policy.net
+    log_std = net.params["log_std"]
+    std = np.exp(log_std)
+    log_norm = float(log_std.sum()) + 0.5 * log_std.shape[0] * LOG_2PI
+    low, high = policy.action_low, policy.action_high
+    normalizer = policy.normalizer()
+    clip = policy.obs_clip
+
+    def normalize(raw: np.ndarray) -> np.ndarray:
+        if normalizer is None:
+            return raw
+        return np.clip((raw - normalizer[0]) / normalizer[1], -clip, clip)
+
+    n_slots = len(envs)
+    slot_episode = np.full(n_slots, -1)
+    slot_steps = np.zeros(n_slots, dtype=np.int64)
+    current_obs: list[np.ndarray | None] = [None] * n_slots
+    rets: list[float] = []
+    lengths: list[int] = []
+    terminated: list[bool] = []
+    final_obs: dict[int, np.ndarray] = {}
+    total_steps = 0
+
+    def start(slot: int) -> bool:
+        e = len(rets)
+        if e >= len(queue):
+            if next_round is None or total_steps >= min_steps:
+                slot_episode[slot] = -1
+                return False
+            queue.extend(next_round())
+        seed = int(seed_rng.integers(0, 2**31 - 1)) if seed_rng is not None else reset_seeds[e]
+        obs, _ = envs[slot].reset(seed=int(seed), options={"params": queue[e]})
+        rets.append(0.0)
+        lengths.append(0)
+        terminated.append(False)
+        slot_episode[slot] = e
+        slot_steps[slot] = 0
+        current_obs[slot] = obs
+        return True
+
+    active = [s for s in range(n_slots) if start(s)]
+    chunks: dict[str, list[np.ndarray]] = {k: [] for k in ("x", "raw", "a", "lp", "r", "e")}
+
+    obs_dim = envs[0].observation_space.shape[0]
+    while active:
+        raw = np.empty((len(active), obs_dim))
+        for j, s in enumerate(active):
+            raw[j] = current_obs[s]
+        x = normalize(raw)
+        mean = net.mean(x)
+        if deterministic:
+            a = mean
+        else:
+            noise = rng.standard_normal(mean.shape)
+            a = mean + std * noise
+        a_env = np.clip(a, low, high)
+        ids = slot_episode[active]
+        r = np.empty(len(active))
+        total_steps += len(active)
+        still = []
+        for j, s in enumerate(active):
+            obs, reward, term, _, _ = envs[s].step(a_env[j])
+            e = ids[j]
+            r[j] = reward
+            rets[e] += reward
+            slot_steps[s] += 1
+            if term or slot_steps[s] >= max_episode_steps:
+                lengths[e] = int(slot_steps[s])
+                terminated[e] = bool(term)
+                if not term and record:
+                    final_obs[e] = obs
+                if start(s):
+                    still.append(s)
+            else:
+                current_obs[s] = obs
+                still.append(s)
+        if record:
+            chunks["x"].append(x)
+            chunks["raw"].append(raw)
+            chunks["a"].append(a)
+            chunks["lp"].append(
+                np.zeros(len(ids)) if deterministic else -0.5 * (noise**2).sum(-1) - log_norm
+            )
+            chunks["r"].append(r)
+            chunks["e"].append(ids)
+        active = still
+
+    episodes = []
+    offset = 0
+    for e in range(len(rets)):
+        episodes.append(Episode(dict(queue[e]), rets[e], lengths[e], terminated[e], e, offset))
+        offset += lengths[e]
+    if not record:
+        empty = np.zeros(0)
+        return Batch(episodes, empty, empty, empty, empty, empty, empty, empty.astype(int), empty)
+
+    episode_id = np.concatenate(chunks["e"])
+    order = np.argsort(episode_id, kind="stable")  # contiguous episodes, time order kept
+
+    def gather(key: str) -> np.ndarray:
+        return np.concatenate(chunks[key])[order]
+
+    obs = gather("x")
+    values = net.value(obs)  # one large forward pass instead of one per step
+
+    last_values = np.zeros(len(episodes))
+    if final_obs:
+        idx = sorted(final_obs)
+        last_values[idx] = net.value(normalize(np.stack([final_obs[e] for e in idx])))
+    return Batch(
+        episodes,
+        obs,
+        gather("raw"),
+        gather("a"),
+        gather("lp"),
+        values,
+        gather("r"),
+        episode_id[order],
+        last_values,
+    )

@@ -1,0 +1,135 @@
+"""The weighted PPO update: clipped surrogate with each sample's advantage multiplied by its
+episode's weight, and a critic fitted on the kept samples."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from robench.ppo.config import PPOConfig
+from robench.ppo.network import ActorCritic, Adam
+
+__all__ = ["UpdateStats", "make_optimizer", "prepare", "sample_weights", "update"]
+
+
+@dataclass
+class UpdateStats:
+    """Averages over the gradient steps of one update."""
+
+    policy_loss: float
+    value_loss: float
+    entropy: float
+    approx_kl: float
+    clip_fraction: float
+    gradient_steps: int
+
+
+def make_optimizer(net: ActorCritic, config: PPOConfig) -> Adam:
+    """Adam over all parameters with the actor's and the critic's learning rates."""
+    lr = np.where(net.is_actor(), config.actor_lr, config.critic_lr)
+    return Adam(net.flat, lr, eps=1e-5)
+
+
+def sample_weights(batch, episode_weights: np.ndarray) -> np.ndarray:
+    """Broadcast per-episode weights to samples. ``episode_weights``: ``(E,)`` → ``(T,)``."""
+    w = np.asarray(episode_weights, dtype=np.float64)
+    if w.shape != (len(batch.episodes),):
+        raise ValueError(
+            f"weigh() returned {w.shape[0] if w.ndim else 'a scalar'} weights for "
+            f"{len(batch.episodes)} episodes"
+        )
+    if not np.isfinite(w).all() or (w < 0).any():
+        raise ValueError("episode weights must be finite and >= 0")
+    if not (w > 0).any():
+        raise ValueError("every episode has weight 0: nothing to learn from")
+    return w[batch.episode_id]
+
+
+def prepare(
+    advantages: np.ndarray, weights: np.ndarray, normalize: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the kept samples and their weighted advantages.
+
+    Advantages are standardised over the kept samples (when ``normalize``), then multiplied by
+    the sample weights rescaled to mean 1 over the kept samples.
+
+    Returns:
+        ``(kept, weighted_advantages)``: ``(K,)`` indices and ``(K,)`` values.
+    """
+    kept = np.flatnonzero(weights > 0)
+    adv = advantages[kept]
+    if normalize and kept.size > 1:
+        adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+    w = weights[kept]
+    return kept, adv * (w / w.mean())
+
+
+def update(
+    net: ActorCritic,
+    optimizer: Adam,
+    batch,
+    advantages: np.ndarray,
+    returns: np.ndarray,
+    weights: np.ndarray,
+    config: PPOConfig,
+    rng: np.random.Generator,
+) -> UpdateStats:
+    """Several epochs of minibatch PPO on the samples of weight > 0.
+
+    Args:
+        net: The actor-critic, updated in place.
+        optimizer: Its optimiser (see :func:`make_optimizer`).
+        batch: The iteration's :class:`~robench.ppo.rollout.Batch`.
+        advantages: ``(T,)`` GAE advantages.
+        returns: ``(T,)`` value targets.
+        weights: ``(T,)`` per-sample weights (the episode's weight); 0 drops a sample from both
+            the actor and the critic loss.
+        config: PPO settings.
+        rng: Source of the minibatch permutations.
+    """
+    kept, adv = prepare(advantages, weights, config.normalize_advantage)
+    obs, actions = batch.obs[kept], batch.actions[kept]
+    old_logp, old_values, ret = batch.logp[kept], batch.values[kept], returns[kept]
+    n = kept.size
+    size = n if config.minibatch_size == 0 else min(config.minibatch_size, n)
+    grad = np.zeros_like(net.flat)
+    sums = np.zeros(5)
+    steps = 0
+    for _ in range(config.n_epochs):
+        perm = rng.permutation(n)
+        epoch_kl = 0.0
+        epoch_steps = 0
+        for lo in range(0, n, size):
+            idx = perm[lo : lo + size]
+            terms = net.ppo_loss_and_grad(
+                obs[idx],
+                actions[idx],
+                old_logp[idx],
+                old_values[idx],
+                adv[idx],
+                ret[idx],
+                config.clip_range,
+                config.clip_range_vf,
+                config.ent_coef,
+                config.vf_coef,
+                grad,
+            )
+            norm = float(np.sqrt(np.dot(grad, grad)))
+            if norm > config.max_grad_norm:
+                grad *= config.max_grad_norm / (norm + 1e-6)
+            optimizer.step(grad)
+            sums += (
+                terms.policy_loss,
+                terms.value_loss,
+                terms.entropy,
+                terms.approx_kl,
+                terms.clip_fraction,
+            )
+            epoch_kl += terms.approx_kl
+            epoch_steps += 1
+            steps += 1
+        if config.target_kl is not None and epoch_kl / epoch_steps > 1.5 * config.target_kl:
+            break
+    avg = sums / max(steps, 1)
+    return UpdateStats(*map(float, avg), gradient_steps=steps)
