@@ -25,6 +25,8 @@ install: $(STAMP)
 
 run: $(STAMP)
 	$(VENV)/bin/robench list
+	$(VENV)/bin/robench train --method db-uor --task hopper --k 1 --seed 2 --steps 20000 \
+		--out results/quickstart/db-uor-hopper-k1-s2
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)

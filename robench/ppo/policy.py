@@ -123,7 +123,11 @@ class Policy:
     @classmethod
     def load(cls, path: str | Path) -> Policy:
         """Read a policy written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
+        try:
+            z = np.load(path, allow_pickle=False)
+        except (ValueError, OSError, EOFError) as exc:
+            raise ValueError(f"{path} is not a robench policy file ({FORMAT}): {exc}") from None
+        with z:
             meta = json.loads(str(z["meta"])) if "meta" in z else {}
             if meta.get("format") != FORMAT:
                 raise ValueError(f"{path} is not a robench policy file ({FORMAT})")

@@ -1,0 +1,129 @@
+"""The test protocol: a fixed set of test environments drawn from D, the deterministic policy
+run once per environment, and the 10×10 heat-map grid over sub-ranges of the parameters.
+
+Test sets are lists of params (not prebuilt envs); every method and seed of a suite sees the
+same list (a paired comparison), and every metric and any k is computed later from the one
+table of returns that :func:`evaluate` produces.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from robench.params import blocks
+from robench.ppo.policy import Policy
+from robench.ppo.rollout import collect
+
+__all__ = ["evaluate", "evaluate_grid", "grid_params", "test_params", "validation_params"]
+
+
+def test_params(task, n: int = 100, seed: int = 0) -> list[dict[str, float]]:
+    """The fixed test set: ``n`` params drawn from the task's D with ``seed`` (paper: n=100)."""
+    if n < 1:
+        raise ValueError(f"test set size must be >= 1, got {n}")
+    return task.space.to_dicts(task.dist.sample(np.random.default_rng(seed), n))
+
+
+# Not a pytest test, despite the name.
+test_params.__test__ = False  # type: ignore[attr-defined]
+
+
+def validation_params(task, n: int = 100, seed: int = 0) -> list[dict[str, float]]:
+    """A validation set for tuning, drawn from D with a stream that differs from the test set's
+    for the same ``seed`` (so tuning never sees the test environments)."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0x5EED]))
+    return task.space.to_dicts(task.dist.sample(rng, n))
+
+
+def _episode_seeds(seed: int, n_params: int, episodes: int) -> list[int]:
+    """Reset seed of each (param, episode): fixed by their indices alone."""
+    ss = np.random.SeedSequence(seed)
+    return np.random.default_rng(ss).integers(0, 2**31 - 1, size=n_params * episodes).tolist()
+
+
+def evaluate(
+    policy: Policy,
+    task,
+    params_list: Sequence[dict[str, float]],
+    episodes: int = 1,
+    seed: int = 0,
+    num_envs: int = 8,
+) -> pd.DataFrame:
+    """Run the deterministic policy on every test environment.
+
+    Args:
+        policy: The policy.
+        task: The task the params belong to.
+        params_list: The test environments.
+        episodes: Episodes per environment (each from its own initial state).
+        seed: Seeds the initial states; an episode's start depends only on its indices.
+        num_envs: Envs stepped side by side.
+
+    Returns:
+        One row per episode: ``param_index``, ``episode``, one column per parameter,
+        ``return`` and ``length``.
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    plan = [p for p in params_list for _ in range(episodes)]
+    envs = [task.make_unwrapped() for _ in range(max(1, min(num_envs, len(plan))))]
+    try:
+        batch = collect(
+            envs,
+            policy,
+            plan,
+            task.max_episode_steps,
+            rng=None,
+            reset_seeds=_episode_seeds(seed, len(params_list), episodes),
+            deterministic=True,
+            record=False,
+        )
+    finally:
+        for env in envs:
+            env.close()
+    rows = []
+    for i, ep in enumerate(batch.episodes):
+        row = {"param_index": i // episodes, "episode": i % episodes}
+        row.update(ep.params)
+        row.update({"return": ep.ret, "length": ep.length})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def grid_params(task, cells: int = 10, per_cell: int = 2, seed: int = 1) -> pd.DataFrame:
+    """The heat-map grid: ``cells`` sub-ranges per parameter, ``per_cell`` params in each cell
+    drawn from D restricted to the cell.
+
+    Returns:
+        One row per param: ``cell`` (flat index), ``cell_<name>`` (index along each parameter),
+        and the parameter columns.
+    """
+    if cells < 1 or per_cell < 1:
+        raise ValueError(f"grid needs cells >= 1 and per_cell >= 1, got {cells}, {per_cell}")
+    grid = blocks(task.space, [cells] * task.space.dim, task.dist)
+    rng = np.random.default_rng(seed)
+    index = np.array(np.unravel_index(np.arange(grid.n), grid.counts)).T
+    rows = []
+    for j in range(grid.n):
+        sub = task.dist.restrict(grid.low[j], grid.high[j])
+        for x in sub.sample(rng, per_cell):
+            row = {"cell": j}
+            row.update({f"cell_{n}": int(index[j, i]) for i, n in enumerate(task.space.names)})
+            row.update(task.space.to_dict(x))
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def evaluate_grid(
+    policy: Policy, task, cells: int = 10, per_cell: int = 2, seed: int = 1, num_envs: int = 8
+) -> pd.DataFrame:
+    """:func:`grid_params` evaluated: its rows plus ``return`` and ``length``."""
+    grid = grid_params(task, cells, per_cell, seed)
+    params = [task.space.to_dict(row) for row in grid[list(task.space.names)].to_numpy()]
+    result = evaluate(policy, task, params, episodes=1, seed=seed, num_envs=num_envs)
+    grid["return"] = result["return"].to_numpy()
+    grid["length"] = result["length"].to_numpy()
+    return grid

@@ -1,0 +1,101 @@
+"""Export a robench policy to a Stable-Baselines3 ``PPO`` zip.
+
+The network maps one to one onto SB3's ``MlpPolicy`` with ``net_arch=dict(pi=h, vf=h)``; the
+observation normalisation (and its clipping) becomes the policy's features extractor,
+:class:`NormalizedObservation`, so ``PPO.load(path).predict(obs, deterministic=True)`` gives
+robench's action for a raw observation. Loading the zip needs robench importable (SB3 pickles
+the extractor class by reference).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+from robench.ppo.policy import Policy
+
+__all__ = ["NormalizedObservation", "to_sb3"]
+
+
+class NormalizedObservation(BaseFeaturesExtractor):
+    """``clip((obs − mean) / std, ±clip)`` as an SB3 features extractor."""
+
+    def __init__(
+        self, observation_space: gym.spaces.Box, mean: list, std: list, clip: float
+    ) -> None:
+        super().__init__(observation_space, features_dim=int(np.prod(observation_space.shape)))
+        self.register_buffer("mean", torch.as_tensor(mean, dtype=torch.float32))
+        self.register_buffer("std", torch.as_tensor(std, dtype=torch.float32))
+        self.clip = float(clip)
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        x = observations.flatten(1)
+        return torch.clamp((x - self.mean) / self.std, -self.clip, self.clip)
+
+
+class _SpacesOnly(gym.Env):
+    """An env that only declares spaces: SB3 needs them to build a model."""
+
+    def __init__(self, observation_space: gym.Space, action_space: gym.Space) -> None:
+        self.observation_space = observation_space
+        self.action_space = action_space
+
+    def reset(self, *, seed=None, options=None):  # pragma: no cover - never stepped
+        raise RuntimeError("export-only env")
+
+    def step(self, action):  # pragma: no cover - never stepped
+        raise RuntimeError("export-only env")
+
+
+def to_sb3(policy: Policy, path: str | Path) -> Path:
+    """Write ``policy`` as a Stable-Baselines3 PPO zip at ``path``; returns the path written."""
+    from stable_baselines3 import PPO
+
+    net = policy.net
+    obs_space = gym.spaces.Box(-np.inf, np.inf, (net.obs_dim,), np.float32)
+    act_space = gym.spaces.Box(
+        policy.action_low.astype(np.float32), policy.action_high.astype(np.float32)
+    )
+    norm = policy.normalizer()
+    mean, std = norm if norm is not None else (np.zeros(net.obs_dim), np.ones(net.obs_dim))
+    clip = policy.obs_clip if norm is not None else float(np.finfo(np.float32).max)
+    activation = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[net.activation]
+    model = PPO(
+        "MlpPolicy",
+        _SpacesOnly(obs_space, act_space),
+        policy_kwargs={
+            "net_arch": {"pi": list(net.hidden_sizes), "vf": list(net.hidden_sizes)},
+            "activation_fn": activation,
+            "ortho_init": False,
+            "features_extractor_class": NormalizedObservation,
+            "features_extractor_kwargs": {
+                "mean": mean.tolist(),
+                "std": std.tolist(),
+                "clip": clip,
+            },
+        },
+        device="cpu",
+        n_steps=64,
+        batch_size=64,
+    )
+    sb = model.policy
+    p = net.params
+
+    def put(module: torch.nn.Linear, name: str) -> None:
+        module.weight.data = torch.as_tensor(p[f"{name}.weight"].T.copy(), dtype=torch.float32)
+        module.bias.data = torch.as_tensor(p[f"{name}.bias"].copy(), dtype=torch.float32)
+
+    for trunk, seq in (("pi", sb.mlp_extractor.policy_net), ("vf", sb.mlp_extractor.value_net)):
+        linears = [m for m in seq if isinstance(m, torch.nn.Linear)]
+        for i, lin in enumerate(linears):
+            put(lin, f"{trunk}.{i}")
+    put(sb.action_net, "action")
+    put(sb.value_net, "value")
+    sb.log_std.data = torch.as_tensor(p["log_std"].copy(), dtype=torch.float32)
+    path = Path(path)
+    model.save(path)
+    return path if path.suffix else path.with_suffix(".zip")  # as SB3 names it

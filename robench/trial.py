@@ -1,0 +1,266 @@
+"""One trial end to end: train a method on a task with a seed, evaluate it, write its files.
+
+A trial is the unit a suite runs. Its id is a short hash of its resolved spec (method and its
+resolved config, task id with version, seed, budget, PPO and evaluation settings), so the same
+spec always lands in the same place and a changed one never overwrites another's results.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import platform
+import socket
+import subprocess
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from robench import metrics
+
+__all__ = ["EvalConfig", "TrialResult", "TrialSpec", "provenance", "run_trial", "write_atomic"]
+
+# The metrics every trial.json summarises (the paper's tables), from eval.csv.
+SUMMARY_KS = (0, 1, 21)
+
+
+@dataclass
+class EvalConfig:
+    """The test protocol of a trial."""
+
+    test_size: int = 100
+    """Number of test environments drawn from D (paper: 100)."""
+    episodes: int = 1
+    """Episodes per test environment."""
+    seed: int = 0
+    """Seed of the test set (shared by every trial, so comparisons are paired)."""
+    grid_cells: int = 10
+    """Heat-map sub-ranges per parameter (paper: 10×10); 0 disables the grid."""
+    grid_per_cell: int = 2
+    """Test environments per heat-map cell."""
+    grid_seed: int = 1
+    """Seed of the heat-map environments."""
+
+    def __post_init__(self) -> None:
+        if self.test_size < 1 or self.episodes < 1:
+            raise ValueError("evaluation: test_size and episodes must be >= 1")
+        if self.grid_cells < 0 or self.grid_per_cell < 1:
+            raise ValueError("evaluation: grid_cells must be >= 0 and grid_per_cell >= 1")
+
+
+@dataclass
+class TrialSpec:
+    """Everything that determines a trial's result."""
+
+    method: str
+    """Registered method name."""
+    task: str
+    """Registered task name."""
+    seed: int
+    """Seed of everything random in training."""
+    budget_env_steps: int
+    """Env steps to sample in training."""
+    method_config: dict[str, Any] = field(default_factory=dict)
+    """Overrides of the method's Config (UOR methods: ``k`` lives here)."""
+    ppo: dict[str, Any] = field(default_factory=dict)
+    """Overrides of :class:`~robench.ppo.config.PPOConfig`."""
+    evaluation: EvalConfig = field(default_factory=EvalConfig)
+    """The test protocol."""
+    report_k: float = 1.0
+    """k of the training curve's E_k column for methods without a k."""
+
+    def resolve(self) -> dict[str, Any]:
+        """The canonical, fully resolved spec (defaults filled in, task version included)."""
+        from robench.api import make_task
+        from robench.method import make_method
+        from robench.ppo.config import PPOConfig
+
+        task = make_task(self.task)
+        method = make_method(self.method, self.method_config)
+        return {
+            "method": self.method,
+            "method_config": dataclasses.asdict(method.config),
+            "task": task.id,
+            "seed": int(self.seed),
+            "budget_env_steps": int(self.budget_env_steps),
+            "ppo": PPOConfig.from_dict(dict(self.ppo)).to_dict(),
+            "evaluation": dataclasses.asdict(self.evaluation),
+            "report_k": float(self.report_k),
+        }
+
+    @property
+    def k(self) -> float | None:
+        """The method's preference degree, or None for a baseline."""
+        from robench.method import make_method
+
+        return make_method(self.method, self.method_config).k
+
+    def trial_id(self) -> str:
+        """12 hex digits of the SHA-256 of the canonical JSON of :meth:`resolve`."""
+        canonical = json.dumps(self.resolve(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(canonical.encode()).hexdigest()[:12]
+
+
+@dataclass
+class TrialResult:
+    """What a trial produces (the files of its result folder)."""
+
+    spec: TrialSpec
+    trial_id: str
+    curve: pd.DataFrame
+    eval: pd.DataFrame
+    grid: pd.DataFrame | None
+    policy: Any
+    info: dict[str, Any]
+
+
+def _git_commit() -> str | None:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+            cwd=Path(__file__).resolve().parent,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def provenance() -> dict[str, Any]:
+    """Package versions, git commit, date and host of this run."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    versions = {}
+    for pkg in ("robench", "numpy", "scipy", "gymnasium", "mujoco", "pandas"):
+        try:
+            versions[pkg] = version(pkg)
+        except PackageNotFoundError:
+            versions[pkg] = None
+    return {
+        "versions": versions,
+        "python": platform.python_version(),
+        "git_commit": _git_commit(),
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "host": socket.gethostname(),
+        "platform": platform.platform(),
+    }
+
+
+def summarize(returns, ks=SUMMARY_KS) -> dict[str, float]:
+    """E_k for each k and the worst-10% of a set of test returns."""
+    out = {f"E{k:g}": metrics.uor(returns, k) for k in ks}
+    out["worst10"] = metrics.worst_fraction(returns, 0.1)
+    return out
+
+
+def run_trial(
+    spec: TrialSpec, callback: Callable[[dict[str, Any]], None] | None = None
+) -> TrialResult:
+    """Train, evaluate on the test set and on the heat-map grid, and collect provenance.
+
+    Args:
+        spec: The trial.
+        callback: Receives each training iteration's curve row (progress display).
+
+    Returns:
+        The :class:`TrialResult`; nothing is written (see :func:`write_trial`).
+    """
+    from robench.api import make_task
+    from robench.evaluate import evaluate, evaluate_grid, test_params
+    from robench.method import make_method
+    from robench.ppo.config import PPOConfig
+    from robench.ppo.trainer import train
+
+    resolved = spec.resolve()
+    task = make_task(spec.task)
+    method = make_method(spec.method, spec.method_config)
+    config = PPOConfig.from_dict(dict(spec.ppo))
+    with _single_threaded():
+        t0 = time.perf_counter()
+        result = train(
+            task,
+            method,
+            config,
+            spec.budget_env_steps,
+            spec.seed,
+            report_k=spec.report_k,
+            callback=callback,
+        )
+        train_s = time.perf_counter() - t0
+        ev = spec.evaluation
+        test = test_params(task, ev.test_size, ev.seed)
+        eval_df = evaluate(result.policy, task, test, ev.episodes, ev.seed, config.num_envs)
+        grid_df = None
+        if ev.grid_cells > 0:
+            grid_df = evaluate_grid(
+                result.policy, task, ev.grid_cells, ev.grid_per_cell, ev.grid_seed, config.num_envs
+            )
+        eval_s = time.perf_counter() - t0 - train_s
+    info = {
+        "trial_id": spec.trial_id(),
+        "spec": resolved,
+        "k": method.k,
+        "env_steps": result.env_steps,
+        "iterations": len(result.curve),
+        "train_seconds": train_s,
+        "eval_seconds": eval_s,
+        "test": summarize(eval_df["return"].to_numpy()),
+        "provenance": provenance(),
+    }
+    return TrialResult(spec, info["trial_id"], result.curve, eval_df, grid_df, result.policy, info)
+
+
+class _single_threaded:
+    """One BLAS/OpenMP thread while a trial runs: trials parallelise across processes, and a
+    thread count that differs between machines must not change a result."""
+
+    def __enter__(self):
+        try:
+            from threadpoolctl import threadpool_limits
+        except ImportError:  # pragma: no cover - a declared dependency
+            self._limits = None
+        else:
+            self._limits = threadpool_limits(1)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._limits is not None:
+            self._limits.restore_original_limits()
+
+
+def write_atomic(path: Path, data: bytes | str) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename, so that a reader (or a
+    crash) never sees a half-written file."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    mode = "wb" if isinstance(data, bytes) else "w"
+    with open(tmp, mode) as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def write_trial(result: TrialResult, out_dir: str | Path) -> Path:
+    """Write a trial's files into ``out_dir``: curve.csv, eval.csv, grid.csv, policy.npz and,
+    last, trial.json. Each file is written atomically."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_atomic(out / "curve.csv", result.curve.to_csv(index=False))
+    write_atomic(out / "eval.csv", result.eval.to_csv(index=False))
+    if result.grid is not None:
+        write_atomic(out / "grid.csv", result.grid.to_csv(index=False))
+    tmp = out / f".policy.npz.tmp{os.getpid()}"
+    result.policy.save(tmp)
+    os.replace(tmp, out / "policy.npz")
+    write_atomic(out / "trial.json", json.dumps(result.info, indent=2, sort_keys=True) + "\n")
+    return out

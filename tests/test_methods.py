@@ -1,0 +1,226 @@
+"""Each method's rule on crafted episodes, and a smoke run of every registered method."""
+
+import math
+
+import numpy as np
+import pytest
+from robench.tasks.mujoco import MujocoTask, _density_friction_box
+
+import robench
+from robench import metrics
+from robench.method import Method, make_method
+from robench.params import TruncatedNormal
+from robench.ppo.config import PPOConfig
+from robench.ppo.rollout import Episode
+from robench.ppo.trainer import train
+from robench.registry import methods
+
+HOPPER = robench.make_task("hopper")
+
+
+def episodes(returns, params=None):
+    params = params or [HOPPER.space.center()] * len(returns)
+    return [
+        Episode(dict(p), float(r), 10, True, i) for i, (r, p) in enumerate(zip(returns, params))
+    ]
+
+
+def setup(name, **config):
+    m = make_method(name, config)
+    m.setup(HOPPER, np.random.default_rng(0))
+    return m
+
+
+# --- DR ------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name,dist", [("dr-u", "uniform"), ("dr-g", "dist")])
+def test_dr_samples_its_distribution_with_weight_one(name, dist):
+    m = setup(name, episodes_per_round=4000)
+    x = np.array([HOPPER.space.to_array(p) for p in m.plan(np.random.default_rng(0), 0)])
+    assert HOPPER.space.contains(x).all()
+    if dist == "uniform":
+        assert x[:, 0].std() == pytest.approx(500 / math.sqrt(12), rel=0.05)
+    else:
+        assert x[:, 0].std() == pytest.approx(500 / 6, rel=0.08)
+    np.testing.assert_array_equal(m.weigh(episodes([3.0, -1.0, 7.0]), 5), [1, 1, 1])
+
+
+# --- EPOpt ---------------------------------------------------------------------------------
+def test_epopt_keeps_the_epsilon_percentile_after_warmup():
+    m = setup("epopt", epsilon=0.1, warmup_iterations=3)
+    returns = np.random.default_rng(0).permutation(np.arange(1.0, 21.0))  # 1..20 shuffled
+    eps = episodes(returns)
+    np.testing.assert_array_equal(m.weigh(eps, 2), np.ones(20))  # warm-up: ε = 1
+    kept = m.weigh(eps, 3)
+    assert sorted(returns[kept > 0]) == [1.0, 2.0]  # ceil(0.1 × 20) worst
+    # ties at the percentile are all kept: "at or below"
+    m = setup("epopt", epsilon=0.25, warmup_iterations=0)
+    np.testing.assert_array_equal(m.weigh(episodes([5.0, 1.0, 1.0, 3.0]), 0), [0, 1, 1, 0])
+    m = setup("epopt", epsilon=0.5, warmup_iterations=0)
+    np.testing.assert_array_equal(m.weigh(episodes([4.0, 1.0, 3.0, 2.0]), 0), [0, 1, 0, 1])
+
+
+# --- MRPO ----------------------------------------------------------------------------------
+def test_mrpo_kappa_rule_by_hand():
+    m = setup("mrpo", worst_fraction=0.2, kappa0=100.0, kappa_growth=1.0)
+    # 5 episodes: the worst 20% is one episode (return 0 at friction 0.5, density 1000).
+    d = lambda f: {"density": 1000.0, "friction": f}  # noqa: E731
+    params = [d(0.5), d(0.56), d(0.8), d(1.1), d(0.62)]
+    returns = [0.0, 5.0, 50.0, 59.0, 30.0]
+    # normalised L1 distance to the worst: |Δf| / 0.6 -> 0.1, 0.5, 1.0, 0.2
+    # keep j if R_j − 100·d > 0:  5 − 10 < 0 no; 50 − 50 = 0 no (strict); 59 − 100 no;
+    # 30 − 20 = 10 > 0 yes
+    np.testing.assert_array_equal(m.weigh(episodes(returns, params), 0), [1, 0, 0, 0, 1])
+    # with a smaller κ more episodes pass the bound
+    m2 = setup("mrpo", worst_fraction=0.2, kappa0=40.0, kappa_growth=1.0)
+    np.testing.assert_array_equal(m2.weigh(episodes(returns, params), 0), [1, 1, 1, 1, 1])
+
+
+def test_mrpo_kappa_schedule():
+    m = setup("mrpo", kappa0=1.0, kappa_growth=1.005)
+    assert m.kappa(0) == 1.0
+    assert m.kappa(100) == pytest.approx(1.005**100)
+    capped = setup("mrpo", kappa0=1.0, kappa_growth=1.1, kappa_max=2.0)
+    assert capped.kappa(5) == pytest.approx(1.1**5) and capped.kappa(50) == 2.0
+
+
+# --- DB-UOR --------------------------------------------------------------------------------
+def test_db_uor_plan_covers_every_block_once():
+    m = setup("db-uor", k=1.0, blocks=100)
+    plan = m.plan(np.random.default_rng(0), 0)
+    x = np.array([HOPPER.space.to_array(p) for p in plan])
+    assert len(plan) == 100
+    assert sorted(m.blocks.index_of(x).tolist()) == list(range(100))
+
+
+@pytest.mark.parametrize("k", [0.0, 1.0, 21.0])
+def test_db_uor_block_weights_are_rank_weights_of_block_masses(k):
+    m = setup("db-uor", k=k, blocks=16)
+    plan = m.plan(np.random.default_rng(0), 0)
+    returns = np.random.default_rng(1).normal(size=16)
+    block, w = m.block_weights(episodes(returns, plan))
+    order = np.argsort(returns)
+    expected = np.empty(16)
+    expected[order] = metrics.rank_weights(m.blocks.masses[order], k)
+    np.testing.assert_allclose(w, expected, rtol=0, atol=1e-15)
+    # episode weights: a block's weight shared by its episodes
+    np.testing.assert_allclose(m.weigh(episodes(returns, plan), 0), w[block])
+    # the block-weighted returns are E_k of the blocks under D
+    assert np.dot(w, returns) == pytest.approx(metrics.uor(returns, k, masses=m.blocks.masses))
+
+
+def test_db_uor_averages_repeated_episodes_of_a_block():
+    m = setup("db-uor", k=1.0, blocks=4, episodes_per_block=2)
+    plan = m.plan(np.random.default_rng(0), 0)
+    assert len(plan) == 8
+    returns = [1.0, 3.0, 10.0, 10.0, -5.0, 5.0, 7.0, 9.0]  # block means 2, 10, 0, 8
+    block, w = m.block_weights(episodes(returns, plan))
+    expected = np.empty(4)
+    order = np.argsort([2.0, 10.0, 0.0, 8.0])
+    expected[order] = metrics.rank_weights(m.blocks.masses[order], 1.0)
+    np.testing.assert_allclose(w, expected)
+    np.testing.assert_allclose(m.weigh(episodes(returns, plan), 0), w[block] / 2)
+
+
+# --- DF-UOR --------------------------------------------------------------------------------
+def test_df_uor_cluster_weights_are_integrals_over_equal_slices():
+    m = setup("df-uor", k=1.0, n1=4, n2=3, correlation=0.9)
+    plan = m.plan(np.random.default_rng(0), 0)
+    assert len(plan) == 12
+    # cluster means: 5, 1, 9, 3 -> ranks 3, 1, 4, 2
+    returns = [4, 5, 6, 0, 1, 2, 9, 9, 9, 3, 3, 3]
+    cluster, w = m.cluster_weights(episodes(returns, plan))
+    # ∫ 2(1−x) over [0,¼], [¼,½], [½,¾], [¾,1] = 7/16, 5/16, 3/16, 1/16 from worst to best
+    np.testing.assert_allclose(w, [3 / 16, 7 / 16, 1 / 16, 5 / 16])
+    np.testing.assert_allclose(m.weigh(episodes(returns, plan), 0), w[cluster] / 3)
+    for j in range(4):
+        integral = (1 - j / 4) ** 2 - (1 - (j + 1) / 4) ** 2
+        assert sorted(w, reverse=True)[j] == pytest.approx(integral)
+
+
+def test_df_uor_plan_is_the_environments_drifting_stream():
+    m = setup("df-uor", n1=50, n2=40, correlation=0.95)
+    x = np.array([HOPPER.space.to_array(p) for p in m.plan(np.random.default_rng(0), 0)])
+    assert np.corrcoef(x[:-1, 1], x[1:, 1])[0, 1] > 0.85  # consecutive params are close
+    assert x[:, 1].mean() == pytest.approx(0.8, abs=0.05)
+
+
+class _NoDensity(TruncatedNormal):
+    """D that may be *sampled* (through its quantile function) but never evaluated."""
+
+    def pdf(self, x):
+        raise AssertionError("read the density of D")
+
+    def cdf(self, x):
+        raise AssertionError("read the CDF of D")
+
+    def mass(self, low, high):
+        raise AssertionError("read the mass of D")
+
+    @property
+    def marginals(self):
+        raise AssertionError("read the marginals of D")
+
+
+def _hidden_d_task():
+    task = MujocoTask(
+        "hidden-d-pendulum",
+        "InvertedPendulum",
+        "gymnasium.envs.mujoco.inverted_pendulum_v5:InvertedPendulumEnv",
+        _density_friction_box(),
+        1000,
+        "test task",
+    )
+    task.dist = _NoDensity.centred(task.space)
+    return task
+
+
+def test_df_uor_never_reads_the_density_or_cdf():
+    task = _hidden_d_task()
+    res = train(
+        task,
+        make_method("df-uor", {"n1": 4, "n2": 2}),
+        PPOConfig(steps_per_iteration=0),
+        400,
+        seed=0,
+    )
+    assert res.env_steps >= 400
+    # the guard has teeth: DB-UOR needs D's masses and trips it
+    with pytest.raises(AssertionError, match="mass of D"):
+        make_method("db-uor", {"blocks": 4}).setup(task, np.random.default_rng(0))
+
+
+# --- every registered method -----------------------------------------------------------------
+SMOKE_CONFIG = {
+    "dr-u": {"episodes_per_round": 4},
+    "dr-g": {"episodes_per_round": 4},
+    "epopt": {"episodes_per_round": 8, "warmup_iterations": 1},
+    "mrpo": {"episodes_per_round": 8},
+    "db-uor": {"blocks": 4},
+    "df-uor": {"n1": 4, "n2": 2},
+}
+
+
+def test_the_six_methods_are_registered():
+    assert set(SMOKE_CONFIG) <= set(methods.names())
+
+
+@pytest.mark.parametrize("name", methods.names())
+def test_every_method_trains(name):
+    m = make_method(name, SMOKE_CONFIG.get(name, {}))
+    assert isinstance(m, Method)
+    res = train(HOPPER, m, PPOConfig(steps_per_iteration=300), 900, seed=1)
+    assert res.env_steps >= 900 and len(res.curve) >= 2
+    assert res.curve["kept_fraction"].between(0, 1).all()
+    if m.uses_k:
+        assert m.k == 1.0
+
+
+def test_bad_method_config_is_explained():
+    with pytest.raises(ValueError, match="did you mean 'epsilon'"):
+        make_method("epopt", {"epsilon_": 0.1})
+    with pytest.raises(ValueError, match=r"epsilon: must be in \(0, 1\], got 1.5"):
+        make_method("epopt", {"epsilon": 1.5})
+    with pytest.raises(ValueError, match="k: must be >= 0"):
+        make_method("db-uor", {"k": -1})
+    with pytest.raises(ValueError, match="perfect 2-th power"):
+        make_method("db-uor", {"blocks": 50}).setup(HOPPER, np.random.default_rng(0))

@@ -1,0 +1,275 @@
+"""The shared PPO core: GAE by hand, gradients against torch autograd, the weighting contract,
+persistence, SB3 export, learning, budget and determinism."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import robench
+from robench.evaluate import evaluate, test_params
+from robench.method import make_method
+from robench.ppo.config import PPOConfig
+from robench.ppo.gae import episode_gae, gae
+from robench.ppo.network import ActorCritic, Adam
+from robench.ppo.policy import Policy
+from robench.ppo.rollout import Batch, Episode, collect
+from robench.ppo.trainer import train
+from robench.ppo.update import make_optimizer, prepare, update
+from robench.trial import EvalConfig, TrialSpec, run_trial
+
+
+def test_gae_by_hand():
+    rewards, values = np.array([1.0, 1.0, 1.0]), np.array([0.5, 0.4, 0.3])
+    # terminated: V(s_3) = 0; γ = 0.9, λ = 0.8, γλ = 0.72
+    # δ = [1 + .36 - .5, 1 + .27 - .4, 1 - .3] = [.86, .87, .7]
+    adv, ret = episode_gae(rewards, values, 0.0, 0.9, 0.8)
+    np.testing.assert_allclose(adv, [0.86 + 0.72 * (0.87 + 0.72 * 0.7), 0.87 + 0.72 * 0.7, 0.7])
+    np.testing.assert_allclose(ret, adv + values)
+    # truncated: bootstrap V(s_3) = 2 -> δ_2 = 1 + 1.8 - .3 = 2.5
+    adv, _ = episode_gae(rewards, values, 2.0, 0.9, 0.8)
+    np.testing.assert_allclose(adv, [0.86 + 0.72 * 2.67, 0.87 + 0.72 * 2.5, 2.5])
+    # λ = 1, γ = 1: advantage = return-to-go − V
+    adv, _ = episode_gae(rewards, values, 0.0, 1.0, 1.0)
+    np.testing.assert_allclose(adv, [3 - 0.5, 2 - 0.4, 1 - 0.3])
+
+
+def _batch(rewards_per_episode, last_values, obs_dim=3, act_dim=2, seed=0):
+    rng = np.random.default_rng(seed)
+    episodes, start = [], 0
+    for i, r in enumerate(rewards_per_episode):
+        episodes.append(Episode({}, float(sum(r)), len(r), last_values[i] == 0, i, start))
+        start += len(r)
+    t = start
+    ids = np.concatenate([[i] * len(r) for i, r in enumerate(rewards_per_episode)])
+    return Batch(
+        episodes,
+        rng.normal(size=(t, obs_dim)),
+        rng.normal(size=(t, obs_dim)),
+        rng.normal(size=(t, act_dim)),
+        rng.normal(size=t) - 2.0,
+        rng.normal(size=t),
+        np.concatenate([np.asarray(r, float) for r in rewards_per_episode]),
+        ids,
+        np.asarray(last_values, float),
+    )
+
+
+def test_batch_gae_does_not_leak_across_episodes():
+    b = _batch([[1.0, 2.0], [3.0, 4.0, 5.0]], [0.0, 1.5])
+    adv, _ret = gae(b, 0.99, 0.95)
+    a0, _ = episode_gae(b.rewards[:2], b.values[:2], 0.0, 0.99, 0.95)
+    a1, _ = episode_gae(b.rewards[2:], b.values[2:], 1.5, 0.99, 0.95)
+    np.testing.assert_array_equal(adv, np.concatenate([a0, a1]))
+
+
+@pytest.mark.parametrize("activation", ["tanh", "relu"])
+@pytest.mark.parametrize("clip_vf", [None, 0.1])
+def test_gradient_equals_torch_autograd(activation, clip_vf):
+    torch = pytest.importorskip("torch")
+    rng = np.random.default_rng(1)
+    net = ActorCritic(5, 2, (7, 6), activation, log_std_init=-0.3, rng=rng)
+    net.flat[...] += rng.normal(scale=0.1, size=net.flat.shape)  # biases non-zero too
+    m = 13
+    obs, act = rng.normal(size=(m, 5)), rng.normal(size=(m, 2))
+    old_logp = net.log_prob(obs, act) + rng.normal(scale=0.3, size=m)  # ratios inside and out
+    old_v, adv, ret = rng.normal(size=m), rng.normal(size=m), rng.normal(size=m)
+    grad = np.zeros_like(net.flat)
+    terms = net.ppo_loss_and_grad(
+        obs, act, old_logp, old_v, adv, ret, 0.2, clip_vf, 0.01, 0.5, grad
+    )
+
+    P = {k: torch.tensor(v, dtype=torch.float64, requires_grad=True) for k, v in net.params.items()}
+    f = torch.tanh if activation == "tanh" else torch.relu
+
+    def trunk(net_name, x):
+        for i in range(2):
+            x = f(x @ P[f"{net_name}.{i}.weight"] + P[f"{net_name}.{i}.bias"])
+        return x
+
+    x = torch.tensor(obs)
+    mean = trunk("pi", x) @ P["action.weight"] + P["action.bias"]
+    dist = torch.distributions.Normal(mean, torch.exp(P["log_std"]))
+    logp = dist.log_prob(torch.tensor(act)).sum(-1)
+    ratio = torch.exp(logp - torch.tensor(old_logp))
+    a = torch.tensor(adv)
+    pg = -torch.min(ratio * a, torch.clamp(ratio, 0.8, 1.2) * a).mean()
+    v = (trunk("vf", x) @ P["value.weight"] + P["value.bias"])[:, 0]
+    if clip_vf is not None:
+        ov = torch.tensor(old_v)
+        v = ov + torch.clamp(v - ov, -clip_vf, clip_vf)
+    vl = ((torch.tensor(ret) - v) ** 2).mean()
+    loss = pg - 0.01 * dist.entropy().sum(-1).mean() + 0.5 * vl
+    loss.backward()
+    assert terms.loss == pytest.approx(loss.item(), rel=1e-12)
+    for name, sl in net.slices.items():
+        np.testing.assert_allclose(
+            grad[sl], P[name].grad.numpy().reshape(-1), rtol=1e-9, atol=1e-12, err_msg=name
+        )
+
+
+def test_adam_matches_torch():
+    torch = pytest.importorskip("torch")
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=6)
+    # two learning rates, as the actor's and the critic's parameter groups
+    a = torch.tensor(x[:3].copy(), requires_grad=True)
+    b = torch.tensor(x[3:].copy(), requires_grad=True)
+    opt = torch.optim.Adam([{"params": [a], "lr": 1e-2}, {"params": [b], "lr": 3e-3}], eps=1e-5)
+    ours = Adam(x.copy(), np.array([1e-2] * 3 + [3e-3] * 3), eps=1e-5)
+    for _ in range(5):
+        g = rng.normal(size=6)
+        a.grad, b.grad = torch.tensor(g[:3]), torch.tensor(g[3:])
+        opt.step()
+        ours.step(g)
+    expected = np.concatenate([a.detach().numpy(), b.detach().numpy()])
+    np.testing.assert_allclose(ours.params, expected, rtol=1e-12)
+
+
+def _update_after(batch, weights, seed=0):
+    config = PPOConfig(n_epochs=3, minibatch_size=4)
+    net = ActorCritic(3, 2, (8,), rng=np.random.default_rng(5))
+    adv, ret = gae(batch, 0.99, 0.95)
+    update(
+        net,
+        make_optimizer(net, config),
+        batch,
+        adv,
+        ret,
+        weights,
+        config,
+        np.random.default_rng(seed),
+    )
+    return net.flat.copy()
+
+
+def test_unit_weights_are_exactly_unweighted_ppo():
+    adv = np.random.default_rng(0).normal(size=10)
+    kept, weighted = prepare(adv, np.ones(10), normalize=True)
+    np.testing.assert_array_equal(kept, np.arange(10))
+    np.testing.assert_array_equal(weighted, (adv - adv.mean()) / (adv.std() + 1e-8))
+    b = _batch([[1.0] * 6, [2.0] * 5], [0.0, 0.0])
+    # only relative weights matter: all 1 and all 4 give bit-identical updates
+    np.testing.assert_array_equal(_update_after(b, np.ones(11)), _update_after(b, np.full(11, 4.0)))
+
+
+def test_episode_of_weight_zero_contributes_nothing():
+    b = _batch([[1.0] * 6, [2.0] * 5], [0.0, 0.7])
+    only_first = Batch(
+        b.episodes[:1],
+        b.obs[:6],
+        b.raw_obs[:6],
+        b.actions[:6],
+        b.logp[:6],
+        b.values[:6],
+        b.rewards[:6],
+        b.episode_id[:6],
+        b.last_values[:1],
+    )
+    with_zero = _update_after(b, np.r_[np.ones(6), np.zeros(5)])
+    without = _update_after(only_first, np.ones(6))
+    np.testing.assert_array_equal(with_zero, without)
+    # and the zero-weight samples receive no gradient signal: their advantages are dropped
+    kept, _ = prepare(np.arange(11.0), np.r_[np.ones(6), np.zeros(5)], True)
+    assert kept.tolist() == list(range(6))
+
+
+def test_weights_scale_each_samples_advantage():
+    adv = np.array([1.0, -1.0, 2.0, -2.0])
+    _kept, weighted = prepare(adv, np.array([2.0, 2.0, 1.0, 1.0]), normalize=False)
+    # weights rescaled to mean 1: [4/3, 4/3, 2/3, 2/3]
+    np.testing.assert_allclose(weighted, adv * np.array([4, 4, 2, 2]) / 3)
+
+
+def test_policy_roundtrip(tmp_path):
+    cfg = PPOConfig(hidden_sizes=(16, 8))
+    pol = Policy.create(4, 2, -np.ones(2), np.ones(2), cfg, np.random.default_rng(0))
+    pol.obs_rms.update(np.random.default_rng(1).normal(3.0, 2.0, size=(50, 4)))
+    pol.save(tmp_path / "p.npz")
+    back = Policy.load(tmp_path / "p.npz")
+    obs = np.random.default_rng(2).normal(size=(7, 4))
+    np.testing.assert_array_equal(back.act(obs), pol.act(obs))
+    (tmp_path / "bad.npz").write_bytes(b"not a policy")
+    with pytest.raises(ValueError, match="not a robench policy"):
+        Policy.load(tmp_path / "bad.npz")
+
+
+def test_sb3_export_predicts_robench_actions(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+
+    from robench.export import to_sb3
+
+    task = robench.make_task("hopper")
+    env = task.make_unwrapped()
+    pol = Policy.create(
+        11, 3, env.action_space.low, env.action_space.high, PPOConfig(), np.random.default_rng(0)
+    )
+    pol.net.flat[...] += np.random.default_rng(1).normal(scale=0.3, size=pol.net.flat.shape)
+    obs = np.stack([env.reset(seed=i)[0] for i in range(20)]) * 3.0
+    pol.obs_rms.update(obs)
+    path = to_sb3(pol, tmp_path / "policy.zip")
+    model = PPO.load(path, device="cpu")
+    sb3_actions, _ = model.predict(obs.astype(np.float32), deterministic=True)
+    # SB3 runs in float32 (robench in float64): equal to float32 precision of the activations
+    np.testing.assert_allclose(sb3_actions, pol.act(obs), rtol=1e-4, atol=1e-4)
+    assert np.abs(pol.act(obs)).max() > 0.05  # non-trivial actions were compared
+
+
+def test_rollout_collects_complete_episodes_in_plan_order():
+    task = robench.make_task("hopper")
+    envs = [task.make_unwrapped() for _ in range(3)]
+    pol = Policy.create(11, 3, -np.ones(3), np.ones(3), PPOConfig(), np.random.default_rng(0))
+    plan = task.space.to_dicts(task.dist.sample(np.random.default_rng(0), 7))
+    b = collect(envs, pol, plan, 1000, rng=np.random.default_rng(1), reset_seeds=list(range(7)))
+    assert [e.params for e in b.episodes] == plan
+    assert sum(e.length for e in b.episodes) == b.n_samples
+    for i, e in enumerate(b.episodes):
+        assert (b.episode_id[e.start : e.stop] == i).all()
+        assert e.ret == pytest.approx(b.rewards[e.start : e.stop].sum())
+        assert e.terminated  # a random Hopper falls long before 1000 steps
+    # log-probs are the policy's
+    np.testing.assert_allclose(b.logp, pol.net.log_prob(b.obs, b.actions), atol=1e-10)
+
+
+def test_core_solves_inverted_pendulum():
+    task = robench.make_task("inverted-pendulum")
+    res = train(task, make_method("dr-g"), PPOConfig(), 30000, seed=0)
+    df = evaluate(res.policy, task, test_params(task, 10, seed=0))
+    assert df["return"].min() >= 900, df["return"].describe()
+
+
+def test_same_budget_same_steps_within_one_iteration():
+    task = robench.make_task("inverted-pendulum")
+    cfg = PPOConfig(steps_per_iteration=1000)
+    budget = 6000
+    runs = {
+        "dr-u": {},
+        "epopt": {"episodes_per_round": 20, "warmup_iterations": 1},
+        "mrpo": {"episodes_per_round": 20},
+    }
+    steps = {}
+    for name, mc in runs.items():
+        res = train(task, make_method(name, mc), cfg, budget, seed=3)
+        assert res.env_steps >= budget
+        longest_iteration = res.curve["env_steps"].diff().fillna(res.curve["env_steps"]).max()
+        assert res.env_steps - budget < longest_iteration  # stops at the first whole iteration
+        steps[name] = (res.env_steps, longest_iteration)
+    totals = [s for s, _ in steps.values()]
+    assert max(totals) - min(totals) <= max(i for _, i in steps.values())
+
+
+def test_same_trial_twice_gives_identical_eval_csv(tmp_path):
+    spec = TrialSpec(
+        "db-uor",
+        "inverted-pendulum",
+        2,
+        3000,
+        method_config={"k": 1, "blocks": 4},
+        ppo={"steps_per_iteration": 500},
+        evaluation=EvalConfig(test_size=8, grid_cells=2, grid_per_cell=1),
+    )
+    a, b = run_trial(spec), run_trial(spec)
+    pd.testing.assert_frame_equal(a.eval, b.eval)
+    pd.testing.assert_frame_equal(a.grid, b.grid)
+    assert a.trial_id == b.trial_id and len(a.trial_id) == 12
+    assert a.eval.shape[0] == 8 and {"density", "friction", "return", "length"} <= set(a.eval)
