@@ -172,6 +172,102 @@ def export_command(
     console.print(f"wrote {written}")
 
 
+class ExecutorName(str, Enum):
+    local = "local"
+    ray = "ray"
+
+
+def _load(suite_path: Path, only: str | None = None):
+    from robench.suite import SuiteError, load_suite, parse_only
+
+    try:
+        suite = load_suite(suite_path)
+        if only:
+            suite = suite.only(parse_only(only))
+    except SuiteError as exc:
+        msg = str(exc)
+        _fail(msg if msg.startswith(str(suite_path)) else f"{suite_path}: {msg}")
+    return suite
+
+
+def _trial_table(suite, results: Path | None = None) -> Table:
+    from robench.store import TrialStore
+
+    done = TrialStore(results, suite.name).done_ids() if results is not None else set()
+    table = Table(title=f"suite {suite.name}: {len(suite.trials)} trials")
+    for col in ("trial id", "method", "k", "task", "seed", "env steps", "status"):
+        table.add_column(col)
+    for t in suite.trials:
+        tid = t.trial_id()
+        table.add_row(
+            tid,
+            t.method,
+            "" if t.k is None else f"{t.k:g}",
+            t.task,
+            str(t.seed),
+            f"{t.budget_env_steps:,}",
+            "done" if tid in done else "to run",
+        )
+    return table
+
+
+@app.command("check")
+def check_command(
+    suite: Path = typer.Argument(..., help="A suite YAML file."),
+    only: str | None = typer.Option(None, help="Filter: method=…,task=…,seed=…,k=…"),
+) -> None:
+    """Validate a suite and print its trials and total budget; writes nothing."""
+    s = _load(suite, only)
+    console.print(_trial_table(s))
+    console.print(f"{len(s.trials)} trials, {s.budget_env_steps():,} env steps of training in all")
+
+
+@app.command("run")
+def run_command(
+    suite: Path = typer.Argument(..., help="A suite YAML file (see docs/suites.md)."),
+    results: Path = typer.Option(Path("results"), help="Results folder (the store)."),
+    workers: int | None = typer.Option(
+        None, help="Parallel trials (default: the number of cores)."
+    ),
+    executor: ExecutorName = typer.Option(ExecutorName.local, help="local or ray."),
+    address: str | None = typer.Option(None, help="Ray cluster address (with --executor ray)."),
+    only: str | None = typer.Option(
+        None, help="Run only matching trials: method=…,task=…,seed=…,k=… (repeat a field)."
+    ),
+    dry_run: bool = typer.Option(False, "--dry-run", help="Show what would run; write nothing."),
+) -> None:
+    """Run every trial of a suite that is not done yet, storing each as it finishes. A rerun
+    skips finished trials; Ctrl-C stops cleanly and keeps what is done."""
+    from robench.cli_progress import SuiteProgress
+    from robench.executors import make_executor
+    from robench.runner import run_suite
+
+    s = _load(suite, only)
+    if dry_run:
+        console.print(_trial_table(s, results))
+        return
+    if workers is not None and workers < 1:
+        _fail(f"--workers must be >= 1, got {workers}")
+    try:
+        ex = make_executor(executor.value, workers, address)
+    except (ValueError, RuntimeError) as exc:
+        _fail(str(exc))
+    try:
+        with SuiteProgress(console) as progress:
+            summary = run_suite(s, results, ex, events=progress)
+    except KeyboardInterrupt:
+        ex.shutdown()
+        err_console.print("[yellow]interrupted:[/] finished trials are kept; rerun to resume.")
+        raise typer.Exit(130) from None
+    console.print(
+        f"suite {s.name}: {summary.done} trained, {summary.skipped} already done, "
+        f"{summary.failed} failed, of {summary.total} ({summary.seconds:.0f} s) → "
+        f"{results / s.name}"
+    )
+    if summary.failed:
+        raise typer.Exit(1)
+
+
 def main() -> None:
     """Console-script entry point: known user errors become one red line and exit code 2."""
     from robench.registry import UnknownNameError

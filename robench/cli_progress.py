@@ -50,3 +50,63 @@ class TrainProgress:
 
     def evaluating(self) -> None:
         self.progress.update(self.task_id, stats="evaluated on the test set and the grid")
+
+
+class SuiteProgress:
+    """A bar over trials, and one line per running trial with its env steps, plus an ETA."""
+
+    def __init__(self, console: Console) -> None:
+        self.console = console
+        self.progress = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[unit]}"),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=console,
+        )
+        self.rows: dict[str, Any] = {}
+        self.labels: dict[str, str] = {}
+        self.budgets: dict[str, int] = {}
+        self.overall = None
+        self.failed = 0
+
+    def __enter__(self) -> SuiteProgress:
+        self.progress.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.progress.stop()
+
+    def start(self, todo, skipped: int) -> None:
+        total = len(todo) + skipped
+        self.overall = self.progress.add_task(
+            "[bold]trials", total=total, completed=skipped, unit="done"
+        )
+        for tid, spec in todo:
+            k = "" if spec.k is None else f" k={spec.k:g}"
+            self.labels[tid] = f"  {spec.method}{k} · {spec.task} · seed {spec.seed}"
+            self.budgets[tid] = spec.budget_env_steps
+
+    def trial_progress(self, trial_id: str, row: dict[str, Any]) -> None:
+        if trial_id not in self.rows:
+            self.rows[trial_id] = self.progress.add_task(
+                self.labels.get(trial_id, trial_id),
+                total=self.budgets.get(trial_id),
+                unit="env steps",
+            )
+        completed = min(row["env_steps"], self.budgets.get(trial_id, row["env_steps"]))
+        self.progress.update(self.rows[trial_id], completed=completed)
+
+    def finished(self, trial_id: str, status: str) -> None:
+        if trial_id in self.rows:
+            self.progress.remove_task(self.rows.pop(trial_id))
+        if status != "done":
+            self.failed += 1
+            self.console.print(
+                f"[red]failed[/] {self.labels.get(trial_id, trial_id).strip()} "
+                f"({trial_id}): see its error.txt"
+            )
+        self.progress.advance(self.overall)

@@ -68,7 +68,9 @@ class Method:
         for key in values:
             if key not in names:
                 raise ValueError(f"{cls.__name__} has no setting {key!r}{did_you_mean(key, names)}")
-        return cls.Config(**values)
+        from robench._typing import coerce_fields
+
+        return cls.Config(**coerce_fields(cls.Config, dict(values)))
 
     @property
     def k(self) -> float | None:

@@ -102,6 +102,16 @@ class TrialSpec:
 
         return make_method(self.method, self.method_config).k
 
+    def to_dict(self) -> dict[str, Any]:
+        """A plain dict (picklable, JSON-ready) that :meth:`from_dict` turns back."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> TrialSpec:
+        d = dict(d)
+        d["evaluation"] = EvalConfig(**d.get("evaluation", {}))
+        return cls(**d)
+
     def trial_id(self) -> str:
         """12 hex digits of the SHA-256 of the canonical JSON of :meth:`resolve`."""
         canonical = json.dumps(self.resolve(), sort_keys=True, separators=(",", ":"))

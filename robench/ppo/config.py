@@ -44,6 +44,9 @@ class PPOConfig:
     """Passes over the kept samples per iteration."""
     minibatch_size: int = 64
     """Samples per gradient step; 0 means the full batch (the paper's baselines)."""
+    n_minibatches: int = 0
+    """If > 0, split the kept samples into this many minibatches instead (paper Table 6:
+    128 for Humanoid, 256 for Walker 2d); overrides ``minibatch_size``."""
     normalize_advantage: bool = True
     """Standardise advantages over the kept samples before weighting them."""
     target_kl: float | None = None
@@ -69,6 +72,7 @@ class PPOConfig:
             (self.clip_range > 0, "clip_range must be > 0"),
             (self.n_epochs >= 1, "n_epochs must be >= 1"),
             (self.minibatch_size >= 0, "minibatch_size must be >= 0 (0 = full batch)"),
+            (self.n_minibatches >= 0, "n_minibatches must be >= 0"),
             (self.num_envs >= 1, "num_envs must be >= 1"),
             (self.steps_per_iteration >= 0, "steps_per_iteration must be >= 0"),
             (all(h > 0 for h in self.hidden_sizes), "hidden_sizes must be positive"),
@@ -94,4 +98,6 @@ class PPOConfig:
 
             key = sorted(unknown)[0]
             raise ValueError(f"ppo: unknown setting {key!r}{did_you_mean(key, names)}")
-        return cls(**d)
+        from robench._typing import coerce_fields
+
+        return cls(**coerce_fields(cls, dict(d)))

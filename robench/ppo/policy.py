@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -102,8 +103,8 @@ class Policy:
         return a[0] if single else a
 
     # --- persistence -----------------------------------------------------------------------
-    def save(self, path: str | Path) -> None:
-        """Write the policy to ``path`` (``.npz``; loads with numpy alone)."""
+    def save(self, path: str | Path | BinaryIO) -> None:
+        """Write the policy to ``path`` or a binary file object (``.npz``; numpy alone loads it)."""
         meta = {
             "format": FORMAT,
             "arch": self.net.arch(),
@@ -117,6 +118,9 @@ class Policy:
         }
         if self.obs_rms is not None:
             arrays.update(obs_mean=self.obs_rms.mean, obs_var=self.obs_rms.var)
+        if hasattr(path, "write"):
+            np.savez(path, meta=np.array(json.dumps(meta)), **arrays)
+            return
         with open(path, "wb") as f:
             np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
 

@@ -92,7 +92,10 @@ def update(
     obs, actions = batch.obs[kept], batch.actions[kept]
     old_logp, old_values, ret = batch.logp[kept], batch.values[kept], returns[kept]
     n = kept.size
-    size = n if config.minibatch_size == 0 else min(config.minibatch_size, n)
+    if config.n_minibatches > 0:
+        size = max(1, -(-n // config.n_minibatches))  # ceil: exactly n_minibatches (or fewer)
+    else:
+        size = n if config.minibatch_size == 0 else min(config.minibatch_size, n)
     grad = np.zeros_like(net.flat)
     sums = np.zeros(5)
     steps = 0

@@ -1,0 +1,51 @@
+"""Type checks of config values read from YAML or the command line, before a dataclass is
+built, so that a wrong type gets a one-line answer instead of a TypeError deep inside."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def coerce(name: str, annotation: str, value: Any) -> Any:
+    """``value`` checked (and ints widened to float) against a field's annotation string."""
+    ann = annotation.replace(" ", "")
+    optional = ann.endswith("|None") or ann.startswith("None|")
+    base = ann.removesuffix("|None").removeprefix("None|")
+    if value is None:
+        if optional:
+            return None
+        raise ValueError(f"{name}: must not be empty")
+    if base == "float":
+        if not _number(value):
+            raise ValueError(f"{name}: must be a number, got {value!r}")
+        return float(value)
+    if base == "int":
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if not (isinstance(value, int) and not isinstance(value, bool)):
+            raise ValueError(f"{name}: must be an integer, got {value!r}")
+        return value
+    if base == "bool":
+        if not isinstance(value, bool):
+            raise ValueError(f"{name}: must be true or false, got {value!r}")
+        return value
+    if base.startswith("tuple[int"):
+        if not (
+            isinstance(value, (list, tuple))
+            and value
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+        ):
+            raise ValueError(f"{name}: must be a list of integers, got {value!r}")
+        return tuple(value)
+    return value
+
+
+def coerce_fields(cls: type, values: dict[str, Any]) -> dict[str, Any]:
+    """Every entry of ``values`` coerced per the dataclass ``cls``'s field annotations."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    return {k: coerce(k, str(fields[k].type), v) if k in fields else v for k, v in values.items()}

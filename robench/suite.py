@@ -1,0 +1,379 @@
+"""Suite YAML: schema, validation and expansion into trials.
+
+A suite crosses tasks × methods (× each UOR method's k values) × seeds; every resolved trial
+gets a content-hash id (:meth:`robench.trial.TrialSpec.trial_id`). The whole file is validated
+before a single step is simulated: every problem is reported as one line that names its YAML
+path and what is allowed, e.g. ``methods.epopt.epsilon: must be in (0, 1], got 1.5``.
+See ``docs/suites.md`` for the reference.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from robench.registry import did_you_mean
+from robench.trial import EvalConfig, TrialSpec
+
+__all__ = ["Suite", "SuiteError", "load_suite", "parse_seeds"]
+
+
+class SuiteError(ValueError):
+    """A suite that cannot run; the message is one line naming the YAML path."""
+
+
+# --- YAML ---------------------------------------------------------------------------------
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads ``1e6`` and ``3e-4`` as floats (YAML 1.1 wants a dot: ``1.0e6``,
+    so PyYAML would otherwise hand back the strings ``"1e6"`` and ``"3e-4"``)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+][0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
+def _read_yaml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SuiteError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        data = yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SuiteError(f"{path}:{where}: not valid YAML ({problem})") from None
+    if not isinstance(data, dict):
+        raise SuiteError(f"{path}: a suite is a mapping with keys name, tasks, methods, seeds, …")
+    return data
+
+
+def _merge(base: dict, overlay: dict) -> dict:
+    """Deep-merge ``overlay`` into ``base``: mappings merge, anything else replaces."""
+    out = dict(base)
+    for key, value in overlay.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+# --- schema --------------------------------------------------------------------------------
+_SEED_RANGE = re.compile(r"^\s*(-?\d+)\s*\.\.\s*(-?\d+)\s*(?::\s*(\d+))?\s*$")
+
+
+def parse_seeds(value: Any) -> list[int]:
+    """``[2, 4]``, ``"2..12"`` (inclusive) or ``"2..12:2"`` (with a step) → a list of ints."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return [value]
+    if isinstance(value, str):
+        m = _SEED_RANGE.match(value)
+        if not m:
+            raise ValueError(f"must be a list of ints or a range like '2..12:2', got {value!r}")
+        lo, hi, step = int(m.group(1)), int(m.group(2)), int(m.group(3) or 1)
+        if step < 1 or hi < lo:
+            raise ValueError(f"range {value!r} is empty (need lo <= hi and step >= 1)")
+        return list(range(lo, hi + 1, step))
+    if (
+        isinstance(value, list)
+        and value
+        and all(isinstance(s, int) and not isinstance(s, bool) for s in value)
+    ):
+        if len(set(value)) != len(value):
+            raise ValueError(f"seeds repeat: {value}")
+        return list(value)
+    raise ValueError(f"must be a list of ints or a range like '2..12:2', got {value!r}")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=False)
+
+
+class Budget(_Strict):
+    env_steps: int = Field(gt=0, description="Env steps sampled per trial.")
+
+
+class PPOSection(_Strict):
+    defaults: dict[str, Any] = Field(default_factory=dict)
+    tasks: dict[str, dict[str, Any]] = Field(default_factory=dict)
+
+
+class Override(_Strict):
+    method: str | None = None
+    task: str | None = None
+    config: dict[str, Any] = Field(default_factory=dict)
+    ppo: dict[str, Any] = Field(default_factory=dict)
+
+
+class SuiteModel(_Strict):
+    name: str
+    tasks: list[str] = Field(min_length=1)
+    methods: dict[str, dict[str, Any] | None] = Field(min_length=1)
+    seeds: list[int]
+    budget: Budget
+    ppo: PPOSection = Field(default_factory=PPOSection)
+    evaluation: dict[str, Any] = Field(default_factory=dict)
+    overrides: list[Override] = Field(default_factory=list)
+    report_k: float = 1.0
+
+    @field_validator("seeds", mode="before")
+    @classmethod
+    def _seeds(cls, v: Any) -> list[int]:
+        return parse_seeds(v)
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, v: str) -> str:
+        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", v):
+            raise ValueError(f"must be letters, digits, '-', '_' or '.', got {v!r}")
+        return v
+
+
+def _loc(loc: tuple) -> str:
+    return ".".join(str(p) for p in loc)
+
+
+def _pydantic_message(exc: ValidationError, data: dict) -> str:
+    err = exc.errors()[0]
+    loc = err["loc"]
+    if err["type"] == "extra_forbidden":
+        key = str(loc[-1])
+        parent = loc[:-1]
+        model: Any = SuiteModel
+        for part in parent:  # walk to the model that rejected the key
+            fields = getattr(model, "model_fields", {})
+            if part in fields:
+                ann = fields[part].annotation
+                model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+            elif isinstance(part, int):
+                model = Override
+        allowed = list(getattr(model, "model_fields", {}) or [])
+        where = _loc(parent) or "suite"
+        return f"{where}: unknown key {key!r}{did_you_mean(key, allowed)}"
+    if err["type"] == "missing":
+        return f"{_loc(loc)}: required"
+    msg = err["msg"].removeprefix("Value error, ")
+    value = err.get("input")
+    got = "" if "got" in msg else f", got {value!r}"
+    return f"{_loc(loc)}: {msg}{got}"
+
+
+# --- the suite -----------------------------------------------------------------------------
+@dataclasses.dataclass
+class Suite:
+    """A validated suite and its trials."""
+
+    name: str
+    path: Path | None
+    model: SuiteModel
+    trials: list[TrialSpec]
+
+    def budget_env_steps(self) -> int:
+        """Env steps of training over all trials."""
+        return sum(t.budget_env_steps for t in self.trials)
+
+    def only(self, filters: dict[str, list[str]]) -> Suite:
+        """The trials matching every ``field=value`` filter (method, task, seed, k)."""
+
+        def keep(t: TrialSpec) -> bool:
+            values = {
+                "method": t.method,
+                "task": t.task,
+                "seed": str(t.seed),
+                "k": "" if t.k is None else f"{t.k:g}",
+            }
+            return all(values[f] in allowed for f, allowed in filters.items())
+
+        return dataclasses.replace(self, trials=[t for t in self.trials if keep(t)])
+
+
+ONLY_FIELDS = ("method", "task", "seed", "k")
+
+
+def parse_only(text: str | None) -> dict[str, list[str]]:
+    """``"method=epopt,task=hopper"`` (repeat a field to allow several values)."""
+    out: dict[str, list[str]] = {}
+    if not text:
+        return out
+    for part in text.split(","):
+        field, sep, value = part.partition("=")
+        field, value = field.strip(), value.strip()
+        if not sep or not value:
+            raise SuiteError(f"--only: expected field=value, got {part!r}")
+        if field not in ONLY_FIELDS:
+            raise SuiteError(f"--only: unknown field {field!r}{did_you_mean(field, ONLY_FIELDS)}")
+        out.setdefault(field, []).append(value)
+    return out
+
+
+def _load_with_includes(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    data = _read_yaml(path)
+    includes = data.pop("include", None) or []
+    if isinstance(includes, str):
+        includes = [includes]
+    if not isinstance(includes, list) or not all(isinstance(i, str) for i in includes):
+        raise SuiteError(f"{path}: include: must be a list of YAML file paths")
+    for inc in includes:
+        inc_path = (path.parent / inc).resolve()
+        if inc_path in seen or inc_path == path.resolve():
+            raise SuiteError(f"{path}: include: {inc} includes itself")
+        if not inc_path.exists():
+            raise SuiteError(f"{path}: include: {inc}: no such file (relative to {path.parent})")
+        data = _merge(data, _load_with_includes(inc_path, (*seen, path.resolve())))
+    return data
+
+
+def load_suite(path: str | Path) -> Suite:
+    """Read, validate and expand a suite file.
+
+    Raises:
+        SuiteError: one line naming the YAML path of the first problem and what is allowed.
+    """
+    path = Path(path)
+    data = _load_with_includes(path)
+    return build_suite(data, path)
+
+
+def _method_config(name: str, values: dict[str, Any], where: str):
+    from robench.method import make_method
+
+    try:
+        return make_method(name, values)
+    except (ValueError, TypeError) as exc:
+        msg = str(exc)
+        m = re.match(r"^(\w+) has no setting '([^']+)'(.*)$", msg)
+        if m:
+            raise SuiteError(f"{where}.{m.group(2)}: unknown setting{m.group(3)}") from None
+        m = re.match(r"^(\w+)(?:, \w+)*: (.*)$", msg)
+        if m:
+            raise SuiteError(f"{where}.{msg}") from None
+        raise SuiteError(f"{where}: {msg}") from None
+
+
+def _ppo(values: dict[str, Any], where: str) -> dict[str, Any]:
+    from robench.ppo.config import PPOConfig
+
+    names = [f.name for f in dataclasses.fields(PPOConfig)]
+    for key in values:
+        if key not in names:
+            raise SuiteError(f"{where}: unknown setting {key!r}{did_you_mean(key, names)}")
+    try:
+        PPOConfig.from_dict(values)
+    except (ValueError, TypeError) as exc:
+        raise SuiteError(f"{where}: {str(exc).removeprefix('PPOConfig: ')}") from None
+    return dict(values)
+
+
+def build_suite(data: dict[str, Any], path: Path | None = None) -> Suite:
+    """Validate a suite given as a dict (the parsed YAML) and expand it into trials."""
+    from robench.registry import methods as method_registry
+    from robench.registry import tasks as task_registry
+
+    try:
+        model = SuiteModel.model_validate(data)
+    except ValidationError as exc:
+        raise SuiteError(_pydantic_message(exc, data)) from None
+
+    for i, task in enumerate(model.tasks):
+        if task not in task_registry:
+            raise SuiteError(
+                f"tasks[{i}]: unknown task {task!r}{did_you_mean(task, task_registry.names())}"
+            )
+    if len(set(model.tasks)) != len(model.tasks):
+        raise SuiteError(f"tasks: listed twice: {model.tasks}")
+    for name in model.methods:
+        if name not in method_registry:
+            raise SuiteError(
+                f"methods: unknown method {name!r}{did_you_mean(name, method_registry.names())}"
+            )
+    defaults = _ppo(model.ppo.defaults, "ppo.defaults")
+    per_task = {}
+    for task, values in model.ppo.tasks.items():
+        if task not in model.tasks:
+            raise SuiteError(
+                f"ppo.tasks: {task!r} is not one of the suite's tasks"
+                f"{did_you_mean(task, model.tasks)}"
+            )
+        per_task[task] = _ppo({**defaults, **values}, f"ppo.tasks.{task}")
+    try:
+        evaluation = EvalConfig(**model.evaluation)
+    except TypeError:
+        names = [f.name for f in dataclasses.fields(EvalConfig)]
+        bad = next((k for k in model.evaluation if k not in names), "?")
+        raise SuiteError(f"evaluation: unknown key {bad!r}{did_you_mean(bad, names)}") from None
+    except ValueError as exc:
+        raise SuiteError(str(exc)) from None
+    for i, ov in enumerate(model.overrides):
+        if ov.method is not None and ov.method not in model.methods:
+            raise SuiteError(
+                f"overrides[{i}].method: {ov.method!r} is not one of the suite's methods"
+                f"{did_you_mean(ov.method, model.methods)}"
+            )
+        if ov.task is not None and ov.task not in model.tasks:
+            raise SuiteError(
+                f"overrides[{i}].task: {ov.task!r} is not one of the suite's tasks"
+                f"{did_you_mean(ov.task, model.tasks)}"
+            )
+
+    trials: list[TrialSpec] = []
+    for task in model.tasks:
+        for name, raw in model.methods.items():
+            config = dict(raw or {})
+            ks = config.pop("k", None)
+            base = _method_config(name, config, f"methods.{name}")
+            if ks is not None and not base.uses_k:
+                raise SuiteError(
+                    f"methods.{name}.k: {name} has no preference degree (only UOR methods take k)"
+                )
+            if base.uses_k:
+                ks = [base.config.k] if ks is None else ks
+                ks = ks if isinstance(ks, list) else [ks]
+                if not ks or not all(
+                    isinstance(k, (int, float)) and not isinstance(k, bool) for k in ks
+                ):
+                    raise SuiteError(
+                        f"methods.{name}.k: must be a number or a list of numbers, got {ks!r}"
+                    )
+            else:
+                ks = [None]
+            ppo = dict(per_task.get(task, defaults))
+            method_values = dict(config)
+            for i, ov in enumerate(model.overrides):
+                if ov.method in (None, name) and ov.task in (None, task):
+                    method_values.update(ov.config)
+                    ppo.update(ov.ppo)
+                    _ppo(ppo, f"overrides[{i}].ppo")
+            for k in ks:
+                values = dict(method_values) if k is None else {**method_values, "k": k}
+                _method_config(name, values, f"methods.{name}")
+                for seed in model.seeds:
+                    trials.append(
+                        TrialSpec(
+                            name,
+                            task,
+                            seed,
+                            model.budget.env_steps,
+                            method_config=values,
+                            ppo=ppo,
+                            evaluation=evaluation,
+                            report_k=model.report_k,
+                        )
+                    )
+    return Suite(model.name, path, model, trials)
