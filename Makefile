@@ -24,9 +24,7 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/robench list
-	$(VENV)/bin/robench train --method db-uor --task hopper --k 1 --seed 2 --steps 20000 \
-		--out results/quickstart/db-uor-hopper-k1-s2
+	$(VENV)/bin/robench run suites/smoke.yaml --results results
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)

@@ -116,8 +116,8 @@ class PPOSection(_Strict):
 
 
 class Override(_Strict):
-    method: str | None = None
-    task: str | None = None
+    method: str | list[str] | None = None
+    task: str | list[str] | None = None
     config: dict[str, Any] = Field(default_factory=dict)
     ppo: dict[str, Any] = Field(default_factory=dict)
 
@@ -151,7 +151,9 @@ def _loc(loc: tuple) -> str:
 
 
 def _pydantic_message(exc: ValidationError, data: dict) -> str:
-    err = exc.errors()[0]
+    errors = exc.errors()
+    # an unknown key is usually a misspelt known one, which is then also "missing": say the former
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc = err["loc"]
     if err["type"] == "extra_forbidden":
         key = str(loc[-1])
@@ -281,6 +283,14 @@ def _ppo(values: dict[str, Any], where: str) -> dict[str, Any]:
     return dict(values)
 
 
+def _as_list(value: str | list[str] | None) -> list[str]:
+    return [] if value is None else [value] if isinstance(value, str) else list(value)
+
+
+def _matches(selector: str | list[str] | None, name: str) -> bool:
+    return selector is None or name in _as_list(selector)
+
+
 def build_suite(data: dict[str, Any], path: Path | None = None) -> Suite:
     """Validate a suite given as a dict (the parsed YAML) and expand it into trials."""
     from robench.registry import methods as method_registry
@@ -321,16 +331,18 @@ def build_suite(data: dict[str, Any], path: Path | None = None) -> Suite:
     except ValueError as exc:
         raise SuiteError(str(exc)) from None
     for i, ov in enumerate(model.overrides):
-        if ov.method is not None and ov.method not in model.methods:
-            raise SuiteError(
-                f"overrides[{i}].method: {ov.method!r} is not one of the suite's methods"
-                f"{did_you_mean(ov.method, model.methods)}"
-            )
-        if ov.task is not None and ov.task not in model.tasks:
-            raise SuiteError(
-                f"overrides[{i}].task: {ov.task!r} is not one of the suite's tasks"
-                f"{did_you_mean(ov.task, model.tasks)}"
-            )
+        for m in _as_list(ov.method):
+            if m not in model.methods:
+                raise SuiteError(
+                    f"overrides[{i}].method: {m!r} is not one of the suite's methods"
+                    f"{did_you_mean(m, model.methods)}"
+                )
+        for t in _as_list(ov.task):
+            if t not in model.tasks:
+                raise SuiteError(
+                    f"overrides[{i}].task: {t!r} is not one of the suite's tasks"
+                    f"{did_you_mean(t, model.tasks)}"
+                )
 
     trials: list[TrialSpec] = []
     for task in model.tasks:
@@ -356,7 +368,7 @@ def build_suite(data: dict[str, Any], path: Path | None = None) -> Suite:
             ppo = dict(per_task.get(task, defaults))
             method_values = dict(config)
             for i, ov in enumerate(model.overrides):
-                if ov.method in (None, name) and ov.task in (None, task):
+                if _matches(ov.method, name) and _matches(ov.task, task):
                     method_values.update(ov.config)
                     ppo.update(ov.ppo)
                     _ppo(ppo, f"overrides[{i}].ppo")

@@ -1,0 +1,157 @@
+"""Running suites: resume, failure isolation, crash safety (SIGKILL) and executor parity."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from robench.executors import LocalExecutor
+from robench.method import Method
+from robench.registry import methods
+from robench.runner import run_suite
+from robench.store import load_eval, load_trials
+from robench.suite import build_suite
+
+TINY = {
+    "name": "tiny",
+    "tasks": ["inverted-pendulum"],
+    "methods": {"dr-g": {"episodes_per_round": 4}, "db-uor": {"k": [1], "blocks": 4}},
+    "seeds": [2, 3],
+    "budget": {"env_steps": 600},
+    "ppo": {"defaults": {"steps_per_iteration": 300}},
+    "evaluation": {"test_size": 4, "grid_cells": 2, "grid_per_cell": 1},
+}
+
+
+class Spy:
+    """An executor that must not be asked to run anything."""
+
+    name = "spy"
+
+    def run(self, specs, progress=None):
+        raise AssertionError(f"asked to run {len(specs)} trials")
+
+
+def test_run_then_rerun_trains_nothing(tmp_path):
+    suite = build_suite(TINY)
+    summary = run_suite(suite, tmp_path, LocalExecutor(1))
+    assert (summary.done, summary.failed, summary.skipped) == (4, 0, 0)
+    trials = load_trials(tmp_path, "tiny")
+    assert (trials["status"] == "done").all() and len(trials) == 4
+    for path in trials["path"]:
+        for name in ("trial.json", "curve.csv", "eval.csv", "grid.csv", "policy.npz", "DONE"):
+            assert (Path(path) / name).exists()
+    t0 = time.perf_counter()
+    again = run_suite(suite, tmp_path, Spy())
+    assert again.skipped == 4 and again.done == 0
+    assert time.perf_counter() - t0 < 5
+    ev = load_eval(tmp_path, "tiny")
+    assert len(ev) == 4 * 4 and set(ev["method"]) == {"dr-g", "db-uor"}
+
+
+class Exploding(Method):
+    """Raises in its plan."""
+
+    def plan(self, rng, iteration):
+        raise RuntimeError("boom in plan")
+
+
+def test_a_failing_trial_is_stored_and_the_rest_finish(tmp_path):
+    methods.register("exploding")(Exploding)
+    try:
+        data = {**TINY, "methods": {"exploding": {}, "dr-g": {"episodes_per_round": 4}}}
+        summary = run_suite(build_suite(data), tmp_path, LocalExecutor(1))
+    finally:
+        methods.unregister("exploding")
+    assert summary.done == 2 and summary.failed == 2
+    trials = load_trials(tmp_path, "tiny")
+    failed = trials[trials["status"] == "failed"]
+    assert set(failed["method"]) == {"exploding"}
+    for path in failed["path"]:
+        assert "boom in plan" in (Path(path) / "error.txt").read_text()
+        assert not (Path(path) / "DONE").exists()
+    assert (trials[trials["method"] == "dr-g"]["status"] == "done").all()
+
+
+def _write_suite(tmp_path, n_seeds):
+    import yaml
+
+    data = {
+        **TINY,
+        "seeds": list(range(n_seeds)),
+        "methods": {"dr-g": {"episodes_per_round": 4}},
+        "evaluation": {"test_size": 3, "grid_cells": 0},
+    }
+    path = tmp_path / "kill.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _check_store(root: Path) -> int:
+    """Every trial folder is either complete with DONE, or has no DONE at all."""
+    done = 0
+    for tdir in (root / "tiny").iterdir():
+        if not tdir.is_dir():
+            continue
+        if (tdir / "DONE").exists():
+            done += 1
+            for name in ("trial.json", "curve.csv", "eval.csv", "policy.npz"):
+                assert (tdir / name).stat().st_size > 0, (tdir, name)
+            pd.read_csv(tdir / "eval.csv")
+    return done
+
+
+def test_sigkill_mid_suite_loses_no_done_trial(tmp_path):
+    suite = _write_suite(tmp_path, 6)
+    results = tmp_path / "results"
+    cmd = [
+        sys.executable,
+        "-m",
+        "robench.cli",
+        "run",
+        str(suite),
+        "--results",
+        str(results),
+        "--workers",
+        "1",
+    ]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if results.exists() and len(list(results.glob("tiny/*/DONE"))) >= 2:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_at_kill = _check_store(results)
+    assert 2 <= done_at_kill < 6, "the kill should land mid-suite"
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"{6 - done_at_kill} trained, {done_at_kill} already done" in rerun.stdout
+    assert _check_store(results) == 6
+
+
+def test_local_and_ray_give_identical_results(tmp_path):
+    ray = pytest.importorskip("ray")
+    from robench.executors import RayExecutor
+
+    suite = build_suite({**TINY, "seeds": [2]})
+    run_suite(suite, tmp_path / "local", LocalExecutor(1))
+    try:
+        run_suite(suite, tmp_path / "ray", RayExecutor(workers=2))
+    finally:
+        if ray.is_initialized():
+            ray.shutdown()
+    local, remote = load_trials(tmp_path / "local", "tiny"), load_trials(tmp_path / "ray", "tiny")
+    assert sorted(local["trial_id"]) == sorted(remote["trial_id"]) and len(local) == 2
+    for tid in local["trial_id"]:
+        a = (tmp_path / "local" / "tiny" / tid / "eval.csv").read_text()
+        b = (tmp_path / "ray" / "tiny" / tid / "eval.csv").read_text()
+        assert a == b

@@ -1,0 +1,199 @@
+"""Suites: validation (a corpus of malformed files), expansion, overlays and the CLI."""
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+from typer.testing import CliRunner
+
+from robench.cli import app
+from robench.suite import SuiteError, load_suite, parse_seeds
+
+GOOD = """\
+name: t
+tasks: [inverted-pendulum]
+methods:
+  dr-u: {}
+  epopt: {epsilon: 0.2}
+  db-uor: {k: [0, 1], blocks: 4}
+seeds: [2, 4]
+budget: {env_steps: 1000}
+"""
+
+
+def write(tmp_path, text, name="suite.yaml"):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+# (suite text, the field the one-line error must name, a fragment of what is allowed)
+MALFORMED = [
+    (GOOD.replace("name: t", "nme: t"), "unknown key 'nme'", "did you mean 'name'"),
+    (GOOD.replace("name: t\n", ""), "name: required", ""),
+    (GOOD.replace("inverted-pendulum", "invertd-pendulum"), "tasks[0]", "did you mean"),
+    (GOOD.replace("dr-u: {}", "dr-uu: {}"), "methods: unknown method 'dr-uu'", "did you mean"),
+    (
+        GOOD.replace("epsilon: 0.2", "epsilon: 1.5"),
+        "methods.epopt.epsilon",
+        "must be in (0, 1], got 1.5",
+    ),
+    (
+        GOOD.replace("epsilon: 0.2", "epsilom: 0.2"),
+        "methods.epopt.epsilom",
+        "did you mean 'epsilon'",
+    ),
+    (GOOD.replace("epsilon: 0.2", "epsilon: high"), "methods.epopt.epsilon", "must be a number"),
+    (GOOD.replace("dr-u: {}", "dr-u: {k: [1]}"), "methods.dr-u.k", "only UOR methods take k"),
+    (GOOD.replace("k: [0, 1]", "k: [-1]"), "methods.db-uor.k", "must be >= 0"),
+    (GOOD.replace("k: [0, 1]", "k: [one]"), "methods.db-uor.k", "must be a number"),
+    (GOOD.replace("seeds: [2, 4]", "seeds: 2...12"), "seeds", "range like '2..12:2'"),
+    (GOOD.replace("seeds: [2, 4]", "seeds: 12..2"), "seeds", "is empty"),
+    (GOOD.replace("seeds: [2, 4]", "seeds: [2, 2]"), "seeds", "repeat"),
+    (GOOD.replace("{env_steps: 1000}", "{env_steps: -5}"), "budget.env_steps", "greater than 0"),
+    (
+        GOOD.replace("{env_steps: 1000}", "{steps: 1000}"),
+        "budget: unknown key 'steps'",
+        "did you mean",
+    ),
+    (GOOD + "ppo: {defaults: {actor_lr: -1}}\n", "ppo.defaults", "learning rates must be > 0"),
+    (
+        GOOD + "ppo: {defaults: {actr_lr: 3e-4}}\n",
+        "ppo.defaults: unknown setting 'actr_lr'",
+        "did you mean 'actor_lr'",
+    ),
+    (GOOD + "ppo: {tasks: {hopper: {actor_lr: 1e-3}}}\n", "ppo.tasks", "not one of the suite"),
+    (
+        GOOD + "evaluation: {test_sise: 10}\n",
+        "evaluation: unknown key 'test_sise'",
+        "did you mean 'test_size'",
+    ),
+    (
+        GOOD + "overrides: [{method: mrpo, ppo: {actor_lr: 1e-3}}]\n",
+        "overrides[0].method",
+        "not one of the suite's methods",
+    ),
+    (GOOD + "include: [missing.yaml]\n", "include: missing.yaml", "no such file"),
+    ("name: t\ntasks: [hopper\n", "not valid YAML", "line"),
+    ("- just\n- a list\n", "a suite is a mapping", ""),
+]
+
+
+@pytest.mark.parametrize("text,field,allowed", MALFORMED)
+def test_malformed_suite_is_one_clear_line_and_writes_nothing(tmp_path, text, field, allowed):
+    path = write(tmp_path, text)
+    results = tmp_path / "results"
+    result = CliRunner().invoke(app, ["run", str(path), "--results", str(results)])
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1, result.output
+    assert field in lines[0] and allowed in lines[0], lines[0]
+    assert not results.exists()
+
+
+def test_corpus_is_large_enough():
+    assert len(MALFORMED) >= 15
+
+
+def test_good_suite_expands(tmp_path):
+    suite = load_suite(write(tmp_path, GOOD))
+    # 1 task × (dr-u + epopt + db-uor × 2 k) × 2 seeds
+    assert len(suite.trials) == 8
+    assert {(t.method, t.k) for t in suite.trials} == {
+        ("dr-u", None),
+        ("epopt", None),
+        ("db-uor", 0.0),
+        ("db-uor", 1.0),
+    }
+    ids = [t.trial_id() for t in suite.trials]
+    assert len(set(ids)) == 8
+
+
+def test_yaml_traps_are_numbers(tmp_path):
+    text = (
+        GOOD.replace("{env_steps: 1000}", "{env_steps: 1e4}")
+        + "ppo: {defaults: {actor_lr: 3e-4}}\n"
+    )
+    suite = load_suite(write(tmp_path, text))
+    t = suite.trials[0]
+    assert t.budget_env_steps == 10000 and t.ppo["actor_lr"] == 3e-4
+
+
+def test_seed_ranges():
+    assert parse_seeds("2..12:2") == [2, 4, 6, 8, 10, 12]
+    assert parse_seeds("1..3") == [1, 2, 3]
+    assert parse_seeds([5]) == [5]
+
+
+def test_include_overlay_changes_the_trials(tmp_path):
+    write(
+        tmp_path,
+        "methods:\n  epopt: {epsilon: 0.5}\nppo:\n  defaults: {actor_lr: 1.0e-3}\n",
+        "tuned.yaml",
+    )
+    base = load_suite(write(tmp_path, GOOD))
+    tuned = load_suite(write(tmp_path, GOOD + "include: [tuned.yaml]\n", "with.yaml"))
+    epopt = [t for t in tuned.trials if t.method == "epopt"][0]
+    assert epopt.method_config["epsilon"] == 0.5 and epopt.ppo["actor_lr"] == 1e-3
+    assert {t.trial_id() for t in base.trials}.isdisjoint({t.trial_id() for t in tuned.trials})
+
+
+def test_paper_suite_is_360_trials_with_stable_ids():
+    suite = load_suite("suites/paper.yaml")
+    assert len(suite.trials) == 6 * (4 + 2 * 3) * 6 == 360
+    ids = [t.trial_id() for t in suite.trials]
+    assert len(set(ids)) == 360
+    code = (
+        "from robench.suite import load_suite; print(','.join(t.trial_id() for t in "
+        "load_suite('suites/paper.yaml').trials))"
+    )
+    again = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={"PYTHONHASHSEED": "123", "PATH": ""},
+    )
+    assert again.stdout.strip().split(",") == ids
+    by = {(t.method, t.task, t.k, t.seed): t for t in suite.trials}
+    assert by[("db-uor", "hopper", 1.0, 2)].ppo["actor_lr"] == 4e-4  # Table 5
+    assert by[("db-uor", "walker2d", 21.0, 2)].method_config["blocks"] == 256
+    assert by[("dr-u", "humanoid", None, 12)].ppo["n_minibatches"] == 128  # Table 6
+    assert by[("epopt", "reacher", None, 4)].ppo["actor_lr"] == 5e-4
+    assert sorted({t.seed for t in suite.trials}) == [2, 4, 6, 8, 10, 12]
+
+
+def test_check_prints_trials_and_budget(tmp_path):
+    result = CliRunner().invoke(app, ["check", "suites/paper.yaml"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0, result.output
+    assert "360 trials" in result.output and "3,600,000,000 env steps" in result.output
+
+
+def test_only_filter(tmp_path):
+    suite = load_suite(write(tmp_path, GOOD))
+    from robench.suite import parse_only
+
+    sub = suite.only(parse_only("method=db-uor,k=1"))
+    assert len(sub.trials) == 2 and all(t.k == 1.0 for t in sub.trials)
+    with pytest.raises(SuiteError, match="did you mean 'task'"):
+        parse_only("tsk=hopper")
+
+
+def test_smoke_and_mini_suites_are_valid():
+    smoke, mini = load_suite("suites/smoke.yaml"), load_suite("suites/mini.yaml")
+    assert {t.method for t in smoke.trials} == {"dr-u", "dr-g", "epopt", "mrpo", "db-uor", "df-uor"}
+    assert len(mini.trials) == 3 * (4 + 2 * 3) * 3
+
+
+def test_dry_run_writes_nothing(tmp_path):
+    results = tmp_path / "r"
+    result = CliRunner().invoke(
+        app,
+        ["run", str(write(tmp_path, GOOD)), "--results", str(results), "--dry-run"],
+        env={"COLUMNS": "200"},
+    )
+    assert result.exit_code == 0 and "to run" in result.output
+    assert not results.exists()
+    json.dumps({})  # keep json import used for readers of this file
