@@ -1,6 +1,5 @@
 """Suites: validation (a corpus of malformed files), expansion, overlays and the CLI."""
 
-import json
 import subprocess
 import sys
 import textwrap
@@ -135,7 +134,7 @@ def test_include_overlay_changes_the_trials(tmp_path):
     )
     base = load_suite(write(tmp_path, GOOD))
     tuned = load_suite(write(tmp_path, GOOD + "include: [tuned.yaml]\n", "with.yaml"))
-    epopt = [t for t in tuned.trials if t.method == "epopt"][0]
+    epopt = next(t for t in tuned.trials if t.method == "epopt")
     assert epopt.method_config["epsilon"] == 0.5 and epopt.ppo["actor_lr"] == 1e-3
     assert {t.trial_id() for t in base.trials}.isdisjoint({t.trial_id() for t in tuned.trials})
 
@@ -196,4 +195,3 @@ def test_dry_run_writes_nothing(tmp_path):
     )
     assert result.exit_code == 0 and "to run" in result.output
     assert not results.exists()
-    json.dumps({})  # keep json import used for readers of this file
