@@ -25,6 +25,7 @@ install: $(STAMP)
 
 run: $(STAMP)
 	$(VENV)/bin/robench run suites/smoke.yaml --results results
+	$(VENV)/bin/robench report --results results --suite smoke --paper --out results/smoke-report
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)

@@ -268,6 +268,59 @@ def run_command(
         raise typer.Exit(1)
 
 
+class ReportFormat(str, Enum):
+    rich = "rich"
+    md = "md"
+    latex = "latex"
+    csv = "csv"
+
+
+@app.command("report")
+def report_command(
+    results: Path = typer.Option(Path("results"), help="Results folder (the store)."),
+    suite: str | None = typer.Option(None, help="Report one suite of the store."),
+    fmt: ReportFormat = typer.Option(ReportFormat.rich, "--format", help="rich, md, latex, csv."),
+    out: Path | None = typer.Option(
+        None, help="Write report.md, tables.csv, stats.csv and the figures (PNG) here."
+    ),
+    k: str | None = typer.Option(None, "--k", help="Extra E_k tables, e.g. --k 2,5."),
+    paper: bool = typer.Option(False, "--paper", help="Show the published values and Kendall τ."),
+    seed: int = typer.Option(0, help="Seed of the bootstrap."),
+) -> None:
+    """The paper's tables (E0, E1, E21, worst-10%; mean ± std over seeds) with IQM, bootstrap
+    CIs and P(improvement over DR-G), and its figures with --out."""
+    from robench.report import ReportError, build_report
+    from robench.report_render import (
+        render_latex,
+        render_markdown,
+        render_rich,
+        tidy_csv,
+        write_report_files,
+    )
+
+    try:
+        ks = tuple(float(x) for x in k.split(",")) if k else ()
+    except ValueError:
+        _fail(f"--k: expected numbers separated by commas, got {k!r}")
+    if any(x < 0 for x in ks):
+        _fail(f"--k: k must be >= 0, got {k}")
+    try:
+        report = build_report(results, suite, ks, seed=seed)
+    except ReportError as exc:
+        _fail(str(exc), code=1)
+    if fmt is ReportFormat.rich:
+        render_rich(report, console, with_paper=paper)
+    elif fmt is ReportFormat.md:
+        console.print(render_markdown(report, paper), markup=False, highlight=False)
+    elif fmt is ReportFormat.latex:
+        console.print(render_latex(report), markup=False, highlight=False)
+    else:
+        sys.stdout.write(tidy_csv(report))
+    if out is not None:
+        written = write_report_files(report, results, out, with_paper=paper)
+        err_console.print(f"wrote {len(written)} files to {out}/ (report.md and figures)")
+
+
 def main() -> None:
     """Console-script entry point: known user errors become one red line and exit code 2."""
     from robench.registry import UnknownNameError

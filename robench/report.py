@@ -1,0 +1,322 @@
+"""From a results store to the paper's tables, with the statistics six noisy seeds call for.
+
+**The matching rule** (the paper's Tables 2–4): a UOR method is scored on E_0 by its trials
+trained at k = 0, on E_1 by those trained at k = 1, and on E_21 and the worst-10% by those
+trained at k = 21; a baseline, trained once, is scored on every metric. Extra metrics E_k
+(``ks``) use the UOR trials trained at k if there are any, else those trained at the closest
+k (the tidy table's ``train_k`` says which). Every value is recomputed from the trials'
+``eval.csv``, so any k costs nothing. Failed or missing trials are counted, never averaged.
+
+Rendering lives in :mod:`robench.report_render`; figures in :mod:`robench.plots`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from robench import metrics
+from robench.store import load_trials
+
+__all__ = [
+    "METHOD_LABELS",
+    "Report",
+    "ReportError",
+    "build_report",
+    "paper_tables",
+    "trial_scores",
+]
+
+METHOD_ORDER = ["dr-u", "dr-g", "epopt", "mrpo", "db-uor", "df-uor"]
+METHOD_LABELS = {
+    "dr-u": "DR-U",
+    "dr-g": "DR-G",
+    "epopt": "EPOpt",
+    "mrpo": "MRPO",
+    "db-uor": "DB-UOR",
+    "df-uor": "DF-UOR",
+}
+TASK_ORDER = ["reacher", "hopper", "half-cheetah", "humanoid", "ant", "walker2d"]
+TASK_LABELS = {
+    "reacher": "Reacher",
+    "hopper": "Hopper",
+    "half-cheetah": "HalfCheetah",
+    "humanoid": "Humanoid",
+    "ant": "Ant",
+    "walker2d": "Walker2d",
+    "inverted-pendulum": "InvertedPendulum",
+}
+# metric -> (k of E_k, or None for the worst 10%; the k UOR methods must be trained at)
+PAPER_METRICS: dict[str, tuple[float | None, float]] = {
+    "E0": (0.0, 0.0),
+    "E1": (1.0, 1.0),
+    "E21": (21.0, 21.0),
+    "worst10": (None, 21.0),
+}
+BASELINE = "dr-g"  # probability of improvement is reported against DR-G
+
+
+class ReportError(ValueError):
+    """A store that cannot be reported (empty, nothing finished); the message explains."""
+
+
+def _metric_value(returns: np.ndarray, k: float | None) -> float:
+    return metrics.worst_fraction(returns, 0.1) if k is None else metrics.uor(returns, k)
+
+
+def _metric_specs(ks: tuple[float, ...]) -> dict[str, tuple[float | None, float]]:
+    specs = dict(PAPER_METRICS)
+    for k in ks:
+        specs.setdefault(f"E{k:g}", (float(k), float(k)))
+    return specs
+
+
+def _label(name: str) -> str:
+    return METHOD_LABELS.get(name, name)
+
+
+def _planned(root: Path, suite: str | None, trials: pd.DataFrame) -> pd.DataFrame:
+    """Every planned trial (from each suite's ``suite.json``) with its status."""
+    rows = []
+    suites = [suite] if suite else sorted(trials["suite"].unique()) if not trials.empty else []
+    status = {(r.suite, r.trial_id): r.status for r in trials.itertuples()} if len(trials) else {}
+    seen = set()
+    for s in suites:
+        manifest = root / s / "suite.json"
+        if not manifest.exists():
+            continue
+        for tid, spec in json.loads(manifest.read_text())["trials"].items():
+            k = spec.get("method_config", {}).get("k")
+            rows.append(
+                {
+                    "suite": s,
+                    "trial_id": tid,
+                    "method": spec["method"],
+                    "task": spec["task"],
+                    "seed": spec["seed"],
+                    "train_k": None if k is None else float(k),
+                    "status": status.get((s, tid), "missing"),
+                }
+            )
+            seen.add((s, tid))
+    for r in trials.itertuples():  # trials of suites without a manifest
+        if (r.suite, r.trial_id) not in seen:
+            k = getattr(r, "k", None)
+            rows.append(
+                {
+                    "suite": r.suite,
+                    "trial_id": r.trial_id,
+                    "method": r.method,
+                    "task": r.task,
+                    "seed": r.seed,
+                    "train_k": None if k is None or pd.isna(k) else float(k),
+                    "status": r.status,
+                }
+            )
+    return pd.DataFrame(
+        rows, columns=["suite", "trial_id", "method", "task", "seed", "train_k", "status"]
+    )
+
+
+def trial_scores(
+    root: str | Path, suite: str | None = None, ks: tuple[float, ...] = ()
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per finished trial, every metric recomputed from its eval.csv.
+
+    Returns:
+        ``(scores, planned)``: ``scores`` has one row per (trial, metric) with columns
+        ``suite, trial_id, method, task, seed, train_k, metric, value``; ``planned`` one row per
+        planned trial with its ``status`` (done, failed, incomplete, missing).
+    """
+    root = Path(root)
+    if not root.exists():
+        raise ReportError(f"{root}: no results here (run a suite first: robench run SUITE)")
+    trials = load_trials(root, suite)
+    planned = _planned(root, suite, trials)
+    if planned.empty:
+        raise ReportError(f"{root}: the store holds no trials (run a suite first)")
+    done = planned[planned["status"] == "done"]
+    if done.empty:
+        counts = planned["status"].value_counts().to_dict()
+        summary = ", ".join(f"{v} {k}" for k, v in counts.items())
+        raise ReportError(
+            f"{root}: no finished trial to report ({summary}); see each failed trial's "
+            "error.txt, or rerun the suite to resume"
+        )
+    specs = _metric_specs(ks)
+    rows = []
+    for r in done.itertuples():
+        returns = pd.read_csv(root / r.suite / r.trial_id / "eval.csv")["return"].to_numpy()
+        for metric, (k, _) in specs.items():
+            rows.append(
+                {
+                    "suite": r.suite,
+                    "trial_id": r.trial_id,
+                    "method": r.method,
+                    "task": r.task,
+                    "seed": r.seed,
+                    "train_k": r.train_k,
+                    "metric": metric,
+                    "value": _metric_value(returns, k),
+                }
+            )
+    return pd.DataFrame(rows), planned
+
+
+def _select_k(available: list[float], wanted: float) -> float:
+    return min(available, key=lambda k: (abs(k - wanted), k))
+
+
+@dataclass
+class Report:
+    """Tidy results: ``table`` (task, method, train_k, metric, mean, std, n, planned, failed)
+    and ``stats`` (task, method, metric, iqm, ci_low, ci_high, p_improve)."""
+
+    table: pd.DataFrame
+    stats: pd.DataFrame
+    scores: pd.DataFrame
+    planned: pd.DataFrame
+    metrics: list[str]
+    tasks: list[str]
+    methods: list[str]
+    notes: list[str] = field(default_factory=list)
+
+    def cell(self, metric: str, method: str, task: str) -> pd.Series | None:
+        t = self.table
+        hit = t[(t.metric == metric) & (t.method == method) & (t.task == task)]
+        return None if hit.empty else hit.iloc[0]
+
+    def best(self, metric: str, task: str) -> str | None:
+        """The method with the highest mean in a column."""
+        t = self.table[(self.table.metric == metric) & (self.table.task == task)]
+        t = t[t["n"] > 0]
+        return None if t.empty else str(t.loc[t["mean"].idxmax(), "method"])
+
+
+def _ordered(values, order) -> list[str]:
+    values = list(dict.fromkeys(values))
+    return [v for v in order if v in values] + sorted(v for v in values if v not in order)
+
+
+def build_report(
+    root: str | Path,
+    suite: str | None = None,
+    ks: tuple[float, ...] = (),
+    seed: int = 0,
+    n_resamples: int = 2000,
+) -> Report:
+    """Tables and statistics of a store (see the module docstring for the matching rule).
+
+    Args:
+        root: The results folder.
+        suite: Restrict to one suite.
+        ks: Extra E_k metrics to report.
+        seed: Seed of the bootstrap (reproducible CIs).
+        n_resamples: Bootstrap replicates.
+    """
+    scores, planned = trial_scores(root, suite, ks)
+    specs = _metric_specs(ks)
+    rows, stat_rows = [], []
+    rng = np.random.default_rng(seed)
+    tasks = _ordered(planned["task"], TASK_ORDER)
+    method_names = _ordered(planned["method"], METHOD_ORDER)
+    notes = []
+    for metric, (_, train_k) in specs.items():
+        for task in tasks:
+            per_method: dict[str, np.ndarray] = {}
+            for method in method_names:
+                plan = planned[(planned.method == method) & (planned.task == task)]
+                if plan.empty:
+                    continue
+                sel_k = None
+                if plan["train_k"].notna().any():
+                    available = sorted(plan["train_k"].dropna().unique())
+                    sel_k = _select_k(available, train_k)
+                    plan = plan[plan["train_k"] == sel_k]
+                s = scores[
+                    (scores.method == method) & (scores.task == task) & (scores.metric == metric)
+                ]
+                s = s[s["train_k"].isna()] if sel_k is None else s[s["train_k"] == sel_k]
+                values = s["value"].to_numpy()
+                per_method[method] = values
+                rows.append(
+                    {
+                        "task": task,
+                        "method": method,
+                        "train_k": sel_k,
+                        "metric": metric,
+                        "mean": float(values.mean()) if len(values) else np.nan,
+                        "std": float(values.std(ddof=1)) if len(values) > 1 else np.nan,
+                        "n": len(values),
+                        "planned": len(plan),
+                        "failed": int((plan["status"] == "failed").sum()),
+                    }
+                )
+            base = per_method.get(BASELINE)
+            for method, values in per_method.items():
+                if len(values) == 0:
+                    continue
+                point, lo, hi = metrics.bootstrap_ci(
+                    values, metrics.iqm, rng=rng, n_resamples=n_resamples
+                )
+                p = (
+                    metrics.probability_of_improvement(values, base)
+                    if base is not None and len(base) and method != BASELINE
+                    else np.nan
+                )
+                stat_rows.append(
+                    {
+                        "task": task,
+                        "method": method,
+                        "metric": metric,
+                        "iqm": point,
+                        "ci_low": lo,
+                        "ci_high": hi,
+                        "p_improve": p,
+                    }
+                )
+    table = pd.DataFrame(rows)
+    failed = int((planned["status"] == "failed").sum())
+    missing = int(planned["status"].isin(["missing", "incomplete"]).sum())
+    if failed or missing:
+        notes.append(
+            f"{failed} failed and {missing} missing or incomplete trial(s) of "
+            f"{len(planned)} planned are left out of every mean (n shows what counts)."
+        )
+    return Report(
+        table, pd.DataFrame(stat_rows), scores, planned, list(specs), tasks, method_names, notes
+    )
+
+
+def paper_tables() -> pd.DataFrame:
+    """The published values (``table, metric, method, task, mean, std``), with robench names."""
+    path = files("robench") / "data" / "paper_tables.csv"
+    df = pd.read_csv(path)
+    method_names = {v: k for k, v in METHOD_LABELS.items()}
+    task_names = {v: k for k, v in TASK_LABELS.items()}
+    df["method"] = df["method"].map(method_names)
+    df["task"] = df["task"].map(task_names)
+    return df
+
+
+def rank_agreement(report: Report, metric: str) -> dict[str, float]:
+    """Kendall τ between our method ordering and the paper's, per task column."""
+    from scipy.stats import kendalltau
+
+    paper = paper_tables()
+    out = {}
+    for task in report.tasks:
+        ours = report.table[
+            (report.table.metric == metric) & (report.table.task == task) & (report.table.n > 0)
+        ].set_index("method")["mean"]
+        theirs = paper[(paper.metric == metric) & (paper.task == task)].set_index("method")["mean"]
+        common = [m for m in ours.index if m in theirs.index]
+        if len(common) >= 2:
+            tau = kendalltau(ours[common].to_numpy(), theirs[common].to_numpy()).statistic
+            out[task] = float(tau)
+    return out

@@ -1,0 +1,231 @@
+"""Rendering a :class:`~robench.report.Report`: rich tables, Markdown, LaTeX and tidy CSV."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+from robench.report import (
+    METHOD_LABELS,
+    TASK_LABELS,
+    Report,
+    paper_tables,
+    rank_agreement,
+)
+
+__all__ = ["METRIC_TITLES", "cell_text", "render_latex", "render_markdown", "render_rich"]
+
+METRIC_TITLES = {
+    "E0": "E_0: average return (UOR methods trained at k = 0; paper Table 3)",
+    "E1": "E_1: expected worse of two environments (UOR at k = 1; paper Table 2)",
+    "E21": "E_21: expected worst of 22 environments (UOR at k = 21)",
+    "worst10": "Worst 10% of test returns (UOR at k = 21; paper Table 4)",
+}
+PAPER_NOTE = (
+    "Published values are from Roboschool v0 (Bullet physics); robench runs Gymnasium MuJoCo v5, "
+    "whose reward scales differ (Reacher-v5 returns are negative, for one), and usually a "
+    "smaller budget. Absolute values do not compare; the orderings of methods do, which is what "
+    "Kendall τ measures (1: same order, −1: reversed)."
+)
+
+
+def _title(metric: str) -> str:
+    if metric in METRIC_TITLES:
+        return METRIC_TITLES[metric]
+    worst_of = float(metric[1:]) + 1
+    return f"{metric}: expected worst of {worst_of:g} environments (UOR at the closest k)"
+
+
+def _fmt(x: float) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "–"
+    return f"{x:.0f}" if abs(x) >= 100 else f"{x:.2f}"
+
+
+def cell_text(row: pd.Series | None) -> str:
+    """``mean ± std`` (``(n=2/3)`` when fewer seeds than planned; ``—`` for none)."""
+    if row is None:
+        return ""
+    if row["n"] == 0:
+        return f"— (0/{row['planned']})"
+    text = _fmt(row["mean"])
+    if not math.isnan(row["std"]):
+        text += f" ± {_fmt(row['std'])}"
+    if row["n"] < row["planned"]:
+        text += f" (n={row['n']}/{row['planned']})"
+    return text
+
+
+def _method_label(report: Report, metric: str, method: str) -> str:
+    label = METHOD_LABELS.get(method, method)
+    t = report.table
+    ks = t[(t.metric == metric) & (t.method == method)]["train_k"].dropna().unique()
+    if len(ks) == 1 and metric != f"E{ks[0]:g}":  # trained at another k than the metric's
+        label += f" (k={ks[0]:g})"
+    return label
+
+
+def _paper_cell(paper: pd.DataFrame, metric: str, method: str, task: str) -> str:
+    hit = paper[(paper.metric == metric) & (paper.method == method) & (paper.task == task)]
+    if hit.empty:
+        return ""
+    r = hit.iloc[0]
+    return f"{_fmt(r['mean'])} ± {_fmt(r['std'])}"
+
+
+def _rows(report: Report, metric: str, with_paper: bool, bold) -> tuple[list[str], list[list[str]]]:
+    paper = paper_tables() if with_paper else None
+    header = ["method", *[TASK_LABELS.get(t, t) for t in report.tasks]]
+    body = []
+    for method in report.methods:
+        row = [_method_label(report, metric, method)]
+        for task in report.tasks:
+            cell = report.cell(metric, method, task)
+            text = cell_text(cell)
+            if text and report.best(metric, task) == method:
+                text = bold(text)
+            if paper is not None:
+                p = _paper_cell(paper, metric, method, task)
+                if p:
+                    text = f"{text} / paper {p}" if text else f"paper {p}"
+            row.append(text)
+        body.append(row)
+    if with_paper:
+        taus = rank_agreement(report, metric)
+        body.append(
+            ["Kendall τ vs paper", *[f"{taus[t]:+.2f}" if t in taus else "" for t in report.tasks]]
+        )
+    return header, body
+
+
+def _stats_rows(report: Report, metric: str) -> tuple[list[str], list[list[str]]]:
+    header = ["method", *[TASK_LABELS.get(t, t) for t in report.tasks]]
+    body = []
+    s = report.stats[report.stats.metric == metric]
+    for method in report.methods:
+        row = [METHOD_LABELS.get(method, method)]
+        for task in report.tasks:
+            hit = s[(s.method == method) & (s.task == task)]
+            if hit.empty:
+                row.append("")
+                continue
+            r = hit.iloc[0]
+            text = f"{_fmt(r.iqm)} [{_fmt(r.ci_low)}, {_fmt(r.ci_high)}]"
+            if not math.isnan(r.p_improve):
+                text += f" P>DR-G {r.p_improve:.2f}"
+            row.append(text)
+        body.append(row)
+    return header, body
+
+
+def render_rich(report: Report, console, with_paper: bool = False) -> None:
+    """Print every table (and its statistics) to a rich Console."""
+    from rich.table import Table
+
+    for metric in report.metrics:
+        header, body = _rows(report, metric, with_paper, lambda s: f"[bold green]{s}[/]")
+        table = Table(title=_title(metric), title_justify="left")
+        for h in header:
+            table.add_column(h, overflow="fold")
+        for row in body:
+            table.add_row(*row)
+        console.print(table)
+    header, body = _stats_rows(report, "E1")
+    table = Table(
+        title="E_1: IQM over seeds [95% bootstrap CI], P(improvement over DR-G)",
+        title_justify="left",
+    )
+    for h in header:
+        table.add_column(h, overflow="fold")
+    for row in body:
+        table.add_row(*row)
+    console.print(table)
+    for note in report.notes + ([PAPER_NOTE] if with_paper else []):
+        console.print(f"[yellow]note:[/] {note}")
+
+
+def _md_table(header: list[str], body: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in body]
+    return "\n".join(lines)
+
+
+def render_markdown(report: Report, with_paper: bool = False, figures: list[str] = ()) -> str:
+    """The whole report as Markdown (best mean per column in bold)."""
+    out = ["# robench report", ""]
+    out += [f"> {n}" for n in report.notes] + ([""] if report.notes else [])
+    if with_paper:
+        out += [f"> {PAPER_NOTE}", ""]
+    for metric in report.metrics:
+        out += [
+            f"## {_title(metric)}",
+            "",
+            _md_table(*_rows(report, metric, with_paper, lambda s: f"**{s}**")),
+            "",
+        ]
+    out += [
+        "## Statistics",
+        "",
+        "Per task: interquartile mean over seeds with a 95% percentile-bootstrap CI "
+        "(seeds resampled, seeded), and P(improvement over DR-G): the probability that a "
+        "random seed of the method scores above a random seed of DR-G.",
+        "",
+    ]
+    for metric in report.metrics:
+        out += [f"### {metric}", "", _md_table(*_stats_rows(report, metric)), ""]
+    if figures:
+        out += ["## Figures", ""]
+        out += [f"![{Path_stem(f)}]({f})" for f in figures]
+        out.append("")
+    return "\n".join(out)
+
+
+def Path_stem(name: str) -> str:
+    return name.rsplit("/", 1)[-1].rsplit(".", 1)[0]
+
+
+def render_latex(report: Report) -> str:
+    """One ``tabular`` per metric, best mean per column in bold."""
+    out = []
+    for metric in report.metrics:
+        header, body = _rows(report, metric, False, lambda s: f"\\textbf{{{s}}}")
+        out.append(f"% {_title(metric)}")
+        out.append("\\begin{tabular}{l" + "c" * (len(header) - 1) + "}")
+        out.append("\\hline")
+        out.append(" & ".join(header) + " \\\\ \\hline")
+        for row in body:
+            out.append(" & ".join(c.replace("±", "$\\pm$") for c in row) + " \\\\")
+        out.append("\\hline\n\\end{tabular}\n")
+    return "\n".join(out)
+
+
+def tidy_csv(report: Report) -> str:
+    """The tables as tidy CSV: task, method, train_k, metric, mean, std, n (+ planned, failed)."""
+    cols = ["task", "method", "train_k", "metric", "mean", "std", "n", "planned", "failed"]
+    return report.table[cols].to_csv(index=False)
+
+
+def write_report_files(report: Report, root, out, with_paper: bool = False) -> list:
+    """Write ``report.md``, ``tables.csv``, ``stats.csv`` and every figure into ``out``."""
+    from pathlib import Path
+
+    from robench import plots
+    from robench.trial import write_atomic
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = []
+    for task in report.tasks:
+        for name, fn in (
+            ("heatmap", plots.plot_heatmaps),
+            ("art", plots.plot_art),
+            ("curves", plots.plot_training_curves),
+        ):
+            path = out / f"{name}-{task}.png"
+            if fn(report, root, task, path):
+                figures.append(path.name)
+    write_atomic(out / "report.md", render_markdown(report, with_paper, figures))
+    write_atomic(out / "tables.csv", tidy_csv(report))
+    write_atomic(out / "stats.csv", report.stats.to_csv(index=False))
+    return [out / "report.md", out / "tables.csv", out / "stats.csv", *(out / f for f in figures)]

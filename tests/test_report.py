@@ -1,0 +1,238 @@
+"""The reporter on a synthetic store whose every number is known by hand."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from robench.cli import app
+from robench.plots import heatmap_values
+from robench.report import ReportError, build_report
+from robench.report_render import render_latex, render_markdown, tidy_csv, write_report_files
+
+# (method, k, seed) -> test returns; None = planned but never run; "failed" = stored failure
+TRIALS = {
+    ("dr-g", None, 2): [1.0, 2.0, 3.0, 4.0],
+    ("dr-g", None, 4): [2.0, 3.0, 4.0, 5.0],
+    ("epopt", None, 2): [3.0, 3.0, 3.0, 3.0],
+    ("epopt", None, 4): "failed",
+    ("db-uor", 0.0, 2): [10.0, 10.0, 10.0, 10.0],
+    ("db-uor", 0.0, 4): [20.0, 20.0, 20.0, 20.0],
+    ("db-uor", 1.0, 2): [0.0, 0.0, 0.0, 8.0],
+    ("db-uor", 1.0, 4): None,
+    ("db-uor", 21.0, 2): [5.0, 5.0, 5.0, 5.0],
+    ("db-uor", 21.0, 4): [5.0, 6.0, 7.0, 8.0],
+}
+# grid returns of dr-g: seed -> {(cell_density, cell_friction): returns}
+GRID = {
+    2: {(0, 0): [1.0, 3.0], (0, 1): [2.0, 2.0], (1, 0): [4.0, 4.0], (1, 1): [0.0, 8.0]},
+    4: {(0, 0): [3.0, 3.0], (0, 1): [2.0, 6.0], (1, 0): [4.0, 4.0], (1, 1): [8.0, 8.0]},
+}
+
+
+def _tid(method, k, seed):
+    return f"{method}-{'b' if k is None else int(k)}-{seed}".replace("-", "")[:12].ljust(12, "0")
+
+
+def make_store(root: Path, trials=TRIALS, task="hopper") -> Path:
+    sdir = root / "syn"
+    sdir.mkdir(parents=True, exist_ok=True)
+    manifest = {"suite": "syn", "trials": {}}
+    for (method, k, seed), returns in trials.items():
+        tid = _tid(method, k, seed) + task[:2]
+        spec = {
+            "method": method,
+            "task": task,
+            "seed": seed,
+            "method_config": {} if k is None else {"k": k},
+        }
+        manifest["trials"][tid] = spec
+        if returns is None:
+            continue
+        tdir = sdir / tid
+        tdir.mkdir()
+        info = {"trial_id": tid, "k": k, "env_steps": 100, "spec": {**spec, "task": f"{task}-v0"}}
+        (tdir / "trial.json").write_text(json.dumps(info))
+        if returns == "failed":
+            (tdir / "error.txt").write_text("Traceback: boom")
+            (tdir / "FAILED").write_text("")
+            continue
+        pd.DataFrame(
+            {
+                "param_index": range(4),
+                "density": 1000.0,
+                "friction": 0.8,
+                "return": returns,
+                "length": 10,
+            }
+        ).to_csv(tdir / "eval.csv", index=False)
+        rows = []
+        for (i, j), rs in GRID.get(seed, {}).items():
+            for r in rs:
+                rows.append(
+                    {
+                        "cell": i * 2 + j,
+                        "cell_density": i,
+                        "cell_friction": j,
+                        "density": 800 + 250 * i,
+                        "friction": 0.6 + 0.3 * j,
+                        "return": r,
+                    }
+                )
+        pd.DataFrame(rows).to_csv(tdir / "grid.csv", index=False)
+        steps = np.arange(1, 6) * 100
+        pd.DataFrame(
+            {
+                "iteration": range(5),
+                "env_steps": steps,
+                "mean_return": steps / 10.0,
+                "e_k": steps / 20.0,
+                "worst10": steps / 40.0,
+            }
+        ).to_csv(tdir / "curve.csv", index=False)
+        (tdir / "DONE").write_text("")
+    (sdir / "suite.json").write_text(json.dumps(manifest))
+    return root
+
+
+@pytest.fixture
+def store(tmp_path):
+    return make_store(tmp_path / "results")
+
+
+def cell(report, metric, method, task="hopper"):
+    return report.cell(metric, method, task)
+
+
+def test_every_cell_by_hand(store):
+    r = build_report(store)
+    # dr-g: E0 of each seed 2.5, 3.5; E1 (weights 7,5,3,1 /16): 30/16 and 46/16
+    c = cell(r, "E0", "dr-g")
+    assert (c["mean"], c["std"], c["n"]) == (pytest.approx(3.0), pytest.approx(np.sqrt(0.5)), 2)
+    assert cell(r, "E1", "dr-g")["mean"] == pytest.approx((30 / 16 + 46 / 16) / 2)
+    # worst 10% of 4 equal masses: 0.4 of the worst return's mass -> the worst return
+    assert cell(r, "worst10", "dr-g")["mean"] == pytest.approx(1.5)
+    # the k-matching rule: DB-UOR's E0 from its k=0 trials, E1 from k=1, E21/worst10 from k=21
+    assert cell(r, "E0", "db-uor")["mean"] == pytest.approx(15.0)
+    assert cell(r, "E0", "db-uor")["std"] == pytest.approx(np.std([10, 20], ddof=1))
+    e1 = cell(r, "E1", "db-uor")
+    assert (e1["mean"], e1["n"], e1["planned"], e1["train_k"]) == (pytest.approx(0.5), 1, 2, 1.0)
+    w = (1 - np.arange(4) / 4) ** 22 - (1 - np.arange(1, 5) / 4) ** 22  # rank weights, k = 21
+    assert cell(r, "E21", "db-uor")["mean"] == pytest.approx((5 + w @ [5, 6, 7, 8]) / 2)
+    assert cell(r, "worst10", "db-uor")["mean"] == pytest.approx(5.0)
+    assert cell(r, "worst10", "db-uor")["train_k"] == 21.0
+    # baselines, trained once, are scored on every metric from the same trials
+    assert cell(r, "E21", "epopt")["mean"] == pytest.approx(3.0)
+    # failed and missing trials are counted, never averaged
+    ep = cell(r, "E0", "epopt")
+    assert (ep["n"], ep["planned"], ep["failed"]) == (1, 2, 1)
+    assert any("1 failed and 1 missing" in n for n in r.notes)
+
+
+def test_bold_marks_the_best_cell(store):
+    r = build_report(store)
+    md = render_markdown(r)
+    e0 = md.split("## E_0")[1].split("##")[0]
+    db_row = next(line for line in e0.splitlines() if line.startswith("| DB-UOR"))
+    assert "**15.00 ± 7.07**" in db_row
+    assert "**" not in next(line for line in e0.splitlines() if line.startswith("| DR-G"))
+    e1 = md.split("## E_1")[1].split("##")[0]
+    assert "**3.00 (n=1/2)**" in e1  # EPOpt's one seed wins E1; DB-UOR shows its n=1/2
+    assert "| DB-UOR | 0.50 (n=1/2) |" in e1
+    assert "\\textbf{15.00 $\\pm$ 7.07}" in render_latex(r)
+
+
+def test_tidy_csv(store):
+    df = pd.read_csv(pd.io.common.StringIO(tidy_csv(build_report(store))))
+    assert list(df.columns[:7]) == ["task", "method", "train_k", "metric", "mean", "std", "n"]
+    row = df[(df.method == "db-uor") & (df.metric == "E1")].iloc[0]
+    assert row["train_k"] == 1.0 and row["n"] == 1
+
+
+def test_extra_k_uses_the_closest_trained_k(store):
+    r = build_report(store, ks=(2.0,))
+    assert "E2" in r.metrics
+    assert cell(r, "E2", "db-uor")["train_k"] == 1.0
+    w = (1 - np.arange(4) / 4) ** 3 - (1 - np.arange(1, 5) / 4) ** 3
+    assert cell(r, "E2", "dr-g")["mean"] == pytest.approx((w @ [1, 2, 3, 4] + w @ [2, 3, 4, 5]) / 2)
+
+
+def test_statistics_reproducible_and_probability_of_improvement(store):
+    a, b = build_report(store, seed=3), build_report(store, seed=3)
+    pd.testing.assert_frame_equal(a.stats, b.stats)
+    s = a.stats[(a.stats.metric == "E0") & (a.stats.method == "db-uor")].iloc[0]
+    assert s["p_improve"] == 1.0  # both DB-UOR seeds (10, 20) beat both DR-G seeds (2.5, 3.5)
+    assert s["iqm"] == pytest.approx(15.0) and s["ci_low"] <= 15 <= s["ci_high"]
+    base = a.stats[(a.stats.metric == "E0") & (a.stats.method == "dr-g")].iloc[0]
+    assert np.isnan(base["p_improve"])
+
+
+def test_heatmap_cell_values_by_hand(store):
+    grids = [pd.read_csv(p) for p in sorted(Path(store, "syn").glob("drgb*/grid.csv"))]
+    v = heatmap_values(grids, ("density", "friction"), k=1.0)
+    # E1 of two returns: 3/4 of the worse + 1/4 of the better; then the mean over the seeds
+    e1 = lambda lo, hi: 0.75 * lo + 0.25 * hi  # noqa: E731
+    np.testing.assert_allclose(
+        v, [[(e1(1, 3) + 3) / 2, (2 + e1(2, 6)) / 2], [4.0, (e1(0, 8) + 8) / 2]]
+    )
+
+
+def test_figures_render_with_the_expected_size(store, tmp_path):
+    import matplotlib.image
+
+    r = build_report(store)
+    written = write_report_files(r, store, tmp_path / "out")
+    names = {p.name for p in written}
+    assert {
+        "report.md",
+        "tables.csv",
+        "stats.csv",
+        "heatmap-hopper.png",
+        "art-hopper.png",
+        "curves-hopper.png",
+    } <= names
+    # heat map: 3 methods in one row of 4.2 × 3.6 inch panels at 100 dpi
+    assert matplotlib.image.imread(tmp_path / "out" / "heatmap-hopper.png").shape[:2] == (360, 1260)
+    assert matplotlib.image.imread(tmp_path / "out" / "curves-hopper.png").shape[:2] == (400, 1500)
+    assert matplotlib.image.imread(tmp_path / "out" / "art-hopper.png").shape[:2] == (380, 1000)
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert "![heatmap-hopper](heatmap-hopper.png)" in md
+
+
+def test_paper_values_and_rank_agreement(store):
+    r = build_report(store)
+    md = render_markdown(r, with_paper=True)
+    assert "2.38 ± 0.71 / paper 1557 ± 347" in md  # ours beside the published DR-G E1
+    assert "Kendall τ vs paper" in md and "Roboschool" in md
+
+
+def test_empty_store_and_only_failed_are_explained(tmp_path):
+    with pytest.raises(ReportError, match="no results here"):
+        build_report(tmp_path / "none")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ReportError, match="holds no trials"):
+        build_report(tmp_path / "empty")
+    only_failed = make_store(tmp_path / "f", {("dr-g", None, 2): "failed"})
+    with pytest.raises(ReportError, match=r"no finished trial.*1 failed.*error\.txt"):
+        build_report(only_failed)
+    result = CliRunner().invoke(app, ["report", "--results", str(only_failed)])
+    assert result.exit_code == 1 and "no finished trial" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_cli_report_formats(store, tmp_path):
+    runner = CliRunner()
+    for fmt in ("rich", "md", "latex", "csv"):
+        result = runner.invoke(
+            app,
+            ["report", "--results", str(store), "--format", fmt, "--paper"],
+            env={"COLUMNS": "200"},
+        )
+        assert result.exit_code == 0, result.output
+    out = runner.invoke(app, ["report", "--results", str(store), "--out", str(tmp_path / "o")])
+    assert out.exit_code == 0 and (tmp_path / "o" / "report.md").exists()
+    bad = runner.invoke(app, ["report", "--results", str(store), "--k", "x"])
+    assert bad.exit_code == 2 and "--k" in bad.output
