@@ -28,15 +28,21 @@ class DRConfig(MethodConfig):
             raise ValueError(f"episodes_per_round: must be >= 1, got {self.episodes_per_round}")
 
 
-class DRUniform(Method):
+class _DR(Method):
+    Config = DRConfig
+
+    @classmethod
+    def search_space(cls, trial, task) -> dict:
+        return {"episodes_per_round": trial.suggest_categorical("episodes_per_round", [4, 8, 16])}
+
+
+class DRUniform(_DR):
     """DR-U: domain randomisation with uniformly sampled parameters."""
 
-    Config = DRConfig
     trains_on = "uniform"
 
 
-class DRGaussian(Method):
+class DRGaussian(_DR):
     """DR-G: domain randomisation with parameters drawn from the environment distribution D."""
 
-    Config = DRConfig
     trains_on = "dist"

@@ -46,6 +46,13 @@ class EPOpt(Method):
     Config = EPOptConfig
     trains_on = "uniform"
 
+    @classmethod
+    def search_space(cls, trial, task) -> dict:
+        return {
+            "epsilon": trial.suggest_float("epsilon", 0.05, 0.5),
+            "warmup_iterations": trial.suggest_int("warmup_iterations", 0, 20),
+        }
+
     def weigh(self, episodes: Sequence, iteration: int) -> np.ndarray:
         returns = np.array([e.ret for e in episodes])
         if iteration < self.config.warmup_iterations or self.config.epsilon >= 1.0:

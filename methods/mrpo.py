@@ -59,6 +59,13 @@ class MRPO(Method):
     Config = MRPOConfig
     trains_on = "uniform"
 
+    @classmethod
+    def search_space(cls, trial, task) -> dict:
+        return {
+            "kappa0": trial.suggest_float("kappa0", 0.1, 10.0, log=True),
+            "kappa_growth": trial.suggest_float("kappa_growth", 1.0, 1.02),
+        }
+
     def kappa(self, iteration: int) -> float:
         """κ_i = min(κ₀ · growth^i, κ_max)."""
         k = self.config.kappa0 * self.config.kappa_growth**iteration

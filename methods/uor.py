@@ -76,6 +76,11 @@ class DBUOR(Method):
     trains_on = "dist"
     uses_k = True
 
+    @classmethod
+    def search_space(cls, trial, task) -> dict:
+        per_dim = trial.suggest_int("blocks_per_parameter", 3, 10)
+        return {"blocks": per_dim**task.space.dim}
+
     def setup(self, task, rng: np.random.Generator) -> None:
         super().setup(task, rng)
         self.blocks = blocks(task.space, self.config.blocks, task.dist)
@@ -127,6 +132,14 @@ class DFUOR(Method):
     Config = DFUORConfig
     trains_on = "dist"
     uses_k = True
+
+    @classmethod
+    def search_space(cls, trial, task) -> dict:
+        return {
+            "n1": trial.suggest_int("n1", 4, 20),
+            "n2": trial.suggest_int("n2", 2, 10),
+            "correlation": trial.suggest_float("correlation", 0.0, 0.95),
+        }
 
     def setup(self, task, rng: np.random.Generator) -> None:
         super().setup(task, rng)

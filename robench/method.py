@@ -77,6 +77,12 @@ class Method:
         """The preference degree the method optimises, or None for a baseline."""
         return float(self.config.k) if self.uses_k else None
 
+    @classmethod
+    def search_space(cls, trial, task: Task) -> dict[str, Any]:
+        """The method's own settings to tune (``trial`` is an ``optuna.Trial``; the shared PPO
+        knobs are searched by :func:`robench.tune.ppo_search_space`). Default: none."""
+        return {}
+
     # --- hooks -----------------------------------------------------------------------------
     def setup(self, task: Task, rng: np.random.Generator) -> None:
         """Called once before training; keep what the method needs from the task."""

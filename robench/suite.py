@@ -65,10 +65,13 @@ def _read_yaml(path: Path) -> dict[str, Any]:
 
 
 def _merge(base: dict, overlay: dict) -> dict:
-    """Deep-merge ``overlay`` into ``base``: mappings merge, anything else replaces."""
+    """Deep-merge ``overlay`` into ``base``: mappings merge, ``overrides`` lists concatenate
+    (the overlay's last, so they win), anything else replaces."""
     out = dict(base)
     for key, value in overlay.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
+        if key == "overrides" and isinstance(value, list) and isinstance(out.get(key), list):
+            out[key] = [*out[key], *value]  # an overlay's overrides apply after the suite's
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = _merge(out[key], value)
         else:
             out[key] = value

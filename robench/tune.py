@@ -1,0 +1,286 @@
+"""Hyperparameter search with Optuna, the same way for every method.
+
+The objective of an Optuna trial is the method's target metric — E_k at its k for a UOR
+method, E_1 for a baseline unless another k is given — on a **validation** set of environments
+drawn from D with a stream different from the test set's, averaged over several training seeds
+(themselves apart from the suite's seeds). Intermediate values (the training episodes' E_k at
+four checkpoints per seed) feed the pruner. Studies live in any Optuna storage (a SQLite file
+under the results folder by default) and resume when run again; ``workers`` processes share
+one study through it. The best values become an overlay YAML that a suite pulls in with
+``include:``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import multiprocessing as mp
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from robench import metrics
+from robench.suite import Suite, SuiteError
+
+__all__ = ["TuneSpec", "make_storage", "ppo_search_space", "run_study", "write_overlay"]
+
+TUNE_SEED_OFFSET = 10_000  # training seeds of tuning: never one of a suite's seeds
+CHECKPOINTS = 4
+
+
+def ppo_search_space(trial) -> dict[str, Any]:
+    """The PPO knobs every method is tuned over."""
+    return {
+        "actor_lr": trial.suggest_float("ppo.actor_lr", 1e-5, 2e-3, log=True),
+        "critic_lr": trial.suggest_float("ppo.critic_lr", 1e-5, 2e-3, log=True),
+        "clip_range": trial.suggest_float("ppo.clip_range", 0.1, 0.3),
+        "n_epochs": trial.suggest_int("ppo.n_epochs", 3, 15),
+        "minibatch_size": trial.suggest_categorical("ppo.minibatch_size", [32, 64, 128, 256]),
+        "ent_coef": trial.suggest_float("ppo.ent_coef", 1e-8, 1e-2, log=True),
+    }
+
+
+@dataclass
+class TuneSpec:
+    """One study: a method on a task, with the suite's other settings."""
+
+    suite: Suite
+    method: str
+    task: str
+    k: float | None = None
+    seeds: int = 2
+    budget_env_steps: int | None = None
+    validation_size: int = 20
+    validation_seed: int = 0
+
+    def base(self):
+        """The suite's first trial of this method and task (its config and PPO settings)."""
+        for t in self.suite.trials:
+            if (
+                t.method == self.method
+                and t.task == self.task
+                and (self.k is None or t.k is None or t.k == self.k)
+            ):
+                return t
+        raise SuiteError(
+            f"the suite has no trial of method {self.method!r} on task {self.task!r}"
+            + ("" if self.k is None else f" at k={self.k:g}")
+        )
+
+    def target_k(self) -> float:
+        base = self.base()
+        if self.k is not None:
+            return float(self.k)
+        return float(base.k) if base.k is not None else 1.0
+
+
+def objective(spec: TuneSpec, trial) -> float:
+    """Train ``spec.seeds`` seeds with the trial's suggestions; mean validation E_k."""
+    import optuna
+
+    from robench.api import make_task
+    from robench.evaluate import evaluate, validation_params
+    from robench.method import make_method
+    from robench.ppo.config import PPOConfig
+    from robench.ppo.trainer import train
+    from robench.registry import methods
+
+    base = spec.base()
+    task = make_task(spec.task)
+    cls = methods.get(spec.method)
+    searched = cls.search_space(trial, task)
+    method_values = {**base.method_config, **searched}
+    ppo_values = {**base.ppo, **ppo_search_space(trial)}
+    budget = spec.budget_env_steps or base.budget_env_steps
+    k = spec.target_k()
+    if cls.uses_k:
+        method_values["k"] = k
+    config = PPOConfig.from_dict(ppo_values)
+    val = validation_params(task, spec.validation_size, spec.validation_seed)
+    trial.set_user_attr("method_config", method_values)
+    trial.set_user_attr("method_search", searched)
+    trial.set_user_attr("pid", os.getpid())
+    trial.set_user_attr("ppo", ppo_values)
+    scores = []
+    for s in range(spec.seeds):
+        checkpoints = [budget * (c + 1) / CHECKPOINTS for c in range(CHECKPOINTS)]
+        state = {"next": 0}
+
+        def report(row: dict, s: int = s, checkpoints=checkpoints, state=state) -> None:
+            # the training episodes' E_k at each checkpoint; step = seed × CHECKPOINTS + index
+            while state["next"] < CHECKPOINTS and row["env_steps"] >= checkpoints[state["next"]]:
+                trial.report(float(row["e_k"]), s * CHECKPOINTS + state["next"])
+                state["next"] += 1
+                if trial.should_prune():
+                    raise optuna.TrialPruned()
+
+        result = train(
+            task,
+            make_method(spec.method, method_values),
+            config,
+            budget,
+            TUNE_SEED_OFFSET + s,
+            report_k=k,
+            callback=report,
+        )
+        returns = evaluate(result.policy, task, val, seed=spec.validation_seed)["return"]
+        scores.append(metrics.uor(returns.to_numpy(), k))
+        trial.set_user_attr("seed_scores", scores)
+    return float(np.mean(scores))
+
+
+def make_storage(url: str | None, results: str | Path, study: str):
+    """An Optuna storage: a URL (``sqlite:///…``, ``postgresql://…``, ``mysql://…``),
+    ``journal:///path/to/file.log`` for a journal file, or None for
+    ``sqlite:///<results>/tuning/optuna.db``."""
+    import optuna
+
+    if url is None:
+        path = Path(results) / "tuning" / "optuna.db"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        url = f"sqlite:///{path}"
+    if url.startswith("journal://"):
+        from optuna.storages import JournalStorage
+        from optuna.storages.journal import JournalFileBackend
+
+        return JournalStorage(JournalFileBackend(url.removeprefix("journal://")))
+    return optuna.storages.RDBStorage(
+        url, engine_kwargs={"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {}
+    )
+
+
+def _sampler(name: str, seed: int):
+    import optuna
+
+    if name == "tpe":
+        return optuna.samplers.TPESampler(seed=seed, n_startup_trials=5)
+    if name == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    raise ValueError(f"unknown sampler {name!r}; choose tpe or random")
+
+
+def _pruner(pruner):
+    import optuna
+
+    if pruner is None or pruner == "none":
+        return optuna.pruners.NopPruner()
+    if pruner == "median":
+        return optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=1)
+    if isinstance(pruner, str):
+        raise ValueError(f"unknown pruner {pruner!r}; choose median or none")
+    return pruner  # an optuna pruner object (API use)
+
+
+def _optimize(
+    spec_dict: dict, storage_url, results, study_name, n_trials, sampler, seed, pruner
+) -> None:
+    """One worker: load the shared study and run ``n_trials`` trials of it."""
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    import optuna
+
+    from robench.suite import load_suite
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    suite = load_suite(spec_dict.pop("suite_path"))
+    spec = TuneSpec(suite=suite, **spec_dict)
+    study = optuna.load_study(
+        study_name=study_name,
+        storage=make_storage(storage_url, results, study_name),
+        sampler=_sampler(sampler, seed),
+        pruner=_pruner(pruner),
+    )
+    study.optimize(lambda t: objective(spec, t), n_trials=n_trials, catch=())
+
+
+def run_study(
+    spec: TuneSpec,
+    *,
+    trials: int,
+    results: str | Path = "results",
+    storage: str | None = None,
+    study_name: str | None = None,
+    workers: int = 1,
+    sampler: str = "tpe",
+    pruner: Any = "median",
+    seed: int = 0,
+):
+    """Create or resume a study and run ``trials`` more trials of it, in ``workers`` processes.
+
+    Returns:
+        The Optuna study (all its trials, old and new).
+    """
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if trials < 1 or workers < 1:
+        raise ValueError("--trials and --workers must be >= 1")
+    spec.base()  # fails early if the suite has no such trial
+    name = study_name or f"{spec.suite.name}-{spec.method}-{spec.task}"
+    study = optuna.create_study(
+        study_name=name,
+        storage=make_storage(storage, results, name),
+        direction="maximize",
+        load_if_exists=True,
+        sampler=_sampler(sampler, seed),
+        pruner=_pruner(pruner),
+    )
+    study.set_user_attr("target", f"E{spec.target_k():g} on the validation set")
+    if workers == 1:
+        study.optimize(lambda t: objective(spec, t), n_trials=trials, catch=())
+        return study
+    if spec.suite.path is None:
+        raise ValueError("parallel tuning needs a suite loaded from a file")
+    shares = [trials // workers + (1 if i < trials % workers else 0) for i in range(workers)]
+    fields = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec) if f.name != "suite"}
+    fields["suite_path"] = str(spec.suite.path)
+    ctx = mp.get_context("spawn")
+    procs = [
+        ctx.Process(
+            target=_optimize,
+            args=(dict(fields), storage, str(results), name, n, sampler, seed + 1 + i, pruner),
+        )
+        for i, n in enumerate(shares)
+        if n > 0
+    ]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join()
+    failed = [p.exitcode for p in procs if p.exitcode != 0]
+    if failed:
+        raise RuntimeError(f"{len(failed)} tuning worker(s) failed (exit codes {failed})")
+    return optuna.load_study(study_name=name, storage=make_storage(storage, results, name))
+
+
+def best_values(study) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The best trial's method settings and PPO settings."""
+    best = study.best_trial
+    return dict(best.user_attrs["method_config"]), dict(best.user_attrs["ppo"])
+
+
+def write_overlay(study, spec: TuneSpec, path: str | Path | None = None) -> Path:
+    """Write ``suites/tuned/<method>-<task>.yaml``: an ``overrides`` entry with the best values,
+    which a suite pulls in with ``include: [tuned/<method>-<task>.yaml]``."""
+    _, ppo = best_values(study)
+    searched = {key.removeprefix("ppo.") for key in study.best_trial.params}
+    tuned_method = dict(study.best_trial.user_attrs["method_search"])
+    tuned_ppo = {k: v for k, v in ppo.items() if k in searched}
+    overlay = {
+        "overrides": [
+            {"method": spec.method, "task": spec.task, "config": tuned_method, "ppo": tuned_ppo}
+        ],
+    }
+    path = Path(path) if path else Path("suites") / "tuned" / f"{spec.method}-{spec.task}.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    target = study.user_attrs.get("target", "objective")
+    header = (
+        f"# Tuned by `robench tune` (study {study.study_name}, {len(study.trials)} trials):\n"
+        f"# best {target} = {study.best_value:.4g}.\n"
+        f"# Pull it into a suite with include: [{path.parent.name}/{path.name}]\n"
+    )
+    path.write_text(header + yaml.safe_dump(overlay, sort_keys=False))
+    return path
