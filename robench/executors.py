@@ -22,11 +22,6 @@ __all__ = ["LocalExecutor", "RayExecutor", "execute", "make_executor"]
 Progress = Callable[[str, dict[str, Any]], None]
 
 
-def _one_thread() -> None:
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-
-
 def execute(spec_dict: dict[str, Any], progress: Any = None) -> dict[str, Any]:
     """Run one trial and return its payload (never raises: a failure becomes a payload).
 
@@ -39,7 +34,6 @@ def execute(spec_dict: dict[str, Any], progress: Any = None) -> dict[str, Any]:
         ``{"trial_id", "status": "done", "info", "curve_csv", "eval_csv", "grid_csv",
         "policy_npz"}`` or ``{"trial_id", "status": "failed", "info", "error"}``.
     """
-    _one_thread()
     from robench.trial import TrialSpec, provenance, run_trial
 
     spec = TrialSpec.from_dict(spec_dict)

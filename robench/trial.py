@@ -194,7 +194,7 @@ def run_trial(
     task = make_task(spec.task)
     method = make_method(spec.method, spec.method_config)
     config = PPOConfig.from_dict(dict(spec.ppo))
-    with _single_threaded():
+    with single_threaded():
         t0 = time.perf_counter()
         result = train(
             task,
@@ -229,7 +229,7 @@ def run_trial(
     return TrialResult(spec, info["trial_id"], result.curve, eval_df, grid_df, result.policy, info)
 
 
-class _single_threaded:
+class single_threaded:
     """One BLAS/OpenMP thread while a trial runs: trials parallelise across processes, and a
     thread count that differs between machines must not change a result."""
 

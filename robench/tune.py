@@ -87,6 +87,7 @@ def objective(spec: TuneSpec, trial) -> float:
     from robench.ppo.config import PPOConfig
     from robench.ppo.trainer import train
     from robench.registry import methods
+    from robench.trial import single_threaded
 
     base = spec.base()
     task = make_task(spec.task)
@@ -117,16 +118,17 @@ def objective(spec: TuneSpec, trial) -> float:
                 if trial.should_prune():
                     raise optuna.TrialPruned()
 
-        result = train(
-            task,
-            make_method(spec.method, method_values),
-            config,
-            budget,
-            TUNE_SEED_OFFSET + s,
-            report_k=k,
-            callback=report,
-        )
-        returns = evaluate(result.policy, task, val, seed=spec.validation_seed)["return"]
+        with single_threaded():
+            result = train(
+                task,
+                make_method(spec.method, method_values),
+                config,
+                budget,
+                TUNE_SEED_OFFSET + s,
+                report_k=k,
+                callback=report,
+            )
+            returns = evaluate(result.policy, task, val, seed=spec.validation_seed)["return"]
         scores.append(metrics.uor(returns.to_numpy(), k))
         trial.set_user_attr("seed_scores", scores)
     return float(np.mean(scores))
@@ -178,8 +180,6 @@ def _optimize(
     spec_dict: dict, storage_url, results, study_name, n_trials, sampler, seed, pruner
 ) -> None:
     """One worker: load the shared study and run ``n_trials`` trials of it."""
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
     import optuna
 
     from robench.suite import load_suite

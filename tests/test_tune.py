@@ -74,8 +74,9 @@ def test_pruning_when_told(suite, tmp_path):
 
 
 def test_two_processes_share_one_sqlite_study(suite, tmp_path):
-    study = run_study(spec(suite), trials=2, results=tmp_path / "r", workers=2, pruner="none",
-                      sampler="random")
+    study = run_study(
+        spec(suite), trials=2, results=tmp_path / "r", workers=2, pruner="none", sampler="random"
+    )
     assert len(study.trials) == 2
     assert len({t.user_attrs["pid"] for t in study.trials}) == 2
 
@@ -89,12 +90,41 @@ def test_validation_set_is_not_the_test_set(suite):
 
 def test_cli_tune(suite, tmp_path):
     out = tmp_path / "tuned.yaml"
-    result = CliRunner().invoke(app, ["tune", str(suite.path), "--method", "epopt", "--task",
-                                      "inverted-pendulum", "--trials", "2", "--seeds", "1",
-                                      "--results", str(tmp_path / "r"), "--overlay", str(out),
-                                      "--pruner", "none"], env={"COLUMNS": "200"})
+    result = CliRunner().invoke(
+        app,
+        [
+            "tune",
+            str(suite.path),
+            "--method",
+            "epopt",
+            "--task",
+            "inverted-pendulum",
+            "--trials",
+            "2",
+            "--seeds",
+            "1",
+            "--results",
+            str(tmp_path / "r"),
+            "--overlay",
+            str(out),
+            "--pruner",
+            "none",
+        ],
+        env={"COLUMNS": "200"},
+    )
     assert result.exit_code == 0, result.output
     assert "2 trials in the study" in result.output and out.exists()
-    bad = CliRunner().invoke(app, ["tune", str(suite.path), "--method", "mrpo", "--task",
-                                   "inverted-pendulum", "--results", str(tmp_path / "r")])
+    bad = CliRunner().invoke(
+        app,
+        [
+            "tune",
+            str(suite.path),
+            "--method",
+            "mrpo",
+            "--task",
+            "inverted-pendulum",
+            "--results",
+            str(tmp_path / "r"),
+        ],
+    )
     assert bad.exit_code == 2 and "no trial of method 'mrpo'" in bad.output
