@@ -12,7 +12,7 @@ methods:
   df-uor: {k: [0, 1, 21], n1: 5, n2: 4, correlation: 0.9}
 seeds: [2, 4, 6]
 budget:
-  env_steps: 150000
+  env_steps: 200000
 ppo:
   defaults:
     steps_per_iteration: 4000
