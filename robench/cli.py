@@ -92,13 +92,25 @@ def list_command(
         if not names:
             console.print("Methods: none registered.")
         else:
-            table = Table(title="Methods")
-            table.add_column("method")
-            table.add_column("summary", overflow="fold")
+            import dataclasses
+
+            table = Table(title="Methods", show_lines=True)
+            for col in ("method", "trains on", "k", "settings (defaults)", "summary"):
+                table.add_column(col, overflow="fold")
             for name in names:
                 obj = methods.get(name)
                 doc = (obj.__doc__ or "").strip().splitlines()
-                table.add_row(name, doc[0] if doc else "")
+                trains_on = {"uniform": "uniform", "dist": "D"}.get(
+                    getattr(obj, "trains_on", ""), ""
+                )
+                config = getattr(obj, "Config", None)
+                settings = ", ".join(
+                    f"{f.name}={f.default}"
+                    for f in (dataclasses.fields(config) if config else [])
+                    if f.name != "k"
+                )
+                uses_k = "yes" if getattr(obj, "uses_k", False) else ""
+                table.add_row(name, trains_on, uses_k, settings, doc[0] if doc else "")
             console.print(table)
 
 

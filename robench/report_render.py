@@ -151,21 +151,18 @@ def _md_table(header: list[str], body: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
-def render_markdown(report: Report, with_paper: bool = False, figures: list[str] = ()) -> str:
-    """The whole report as Markdown (best mean per column in bold)."""
-    out = ["# robench report", ""]
-    out += [f"> {n}" for n in report.notes] + ([""] if report.notes else [])
-    if with_paper:
-        out += [f"> {PAPER_NOTE}", ""]
+def tables_markdown(report: Report, with_paper: bool = False, level: str = "##") -> str:
+    """The metric tables and their statistics as Markdown (what docs/REPRODUCTION.md embeds)."""
+    out = []
     for metric in report.metrics:
         out += [
-            f"## {_title(metric)}",
+            f"{level} {_title(metric)}",
             "",
             _md_table(*_rows(report, metric, with_paper, lambda s: f"**{s}**")),
             "",
         ]
     out += [
-        "## Statistics",
+        f"{level} Statistics",
         "",
         "Per task: interquartile mean over seeds with a 95% percentile-bootstrap CI "
         "(seeds resampled, seeded), and P(improvement over DR-G): the probability that a "
@@ -173,16 +170,22 @@ def render_markdown(report: Report, with_paper: bool = False, figures: list[str]
         "",
     ]
     for metric in report.metrics:
-        out += [f"### {metric}", "", _md_table(*_stats_rows(report, metric)), ""]
-    if figures:
-        out += ["## Figures", ""]
-        out += [f"![{Path_stem(f)}]({f})" for f in figures]
-        out.append("")
+        out += [f"{level}# {metric}", "", _md_table(*_stats_rows(report, metric)), ""]
     return "\n".join(out)
 
 
-def Path_stem(name: str) -> str:
-    return name.rsplit("/", 1)[-1].rsplit(".", 1)[0]
+def render_markdown(report: Report, with_paper: bool = False, figures: list[str] = ()) -> str:
+    """The whole report as Markdown (best mean per column in bold)."""
+    out = ["# robench report", ""]
+    out += [f"> {n}" for n in report.notes] + ([""] if report.notes else [])
+    if with_paper:
+        out += [f"> {PAPER_NOTE}", ""]
+    out.append(tables_markdown(report, with_paper))
+    if figures:
+        out += ["## Figures", ""]
+        out += [f"![{f.rsplit('.', 1)[0]}]({f})" for f in figures]
+        out.append("")
+    return "\n".join(out)
 
 
 def render_latex(report: Report) -> str:
