@@ -21,6 +21,14 @@ _LAZY = {
     "DriftingStream": "robench.params",
     "blocks": "robench.params",
     "Task": "robench.task",
+    "Method": "robench.method",
+    "MethodConfig": "robench.method",
+    "make_method": "robench.method",
+    "PPOConfig": "robench.ppo.config",
+    "Policy": "robench.ppo.policy",
+    "TrialSpec": "robench.trial",
+    "run_trial": "robench.trial",
+    "load_suite": "robench.suite",
     "make_task": "robench.api",
     "list_tasks": "robench.api",
     "metrics": "robench.metrics",
@@ -33,8 +41,13 @@ __all__ = sorted([*_LAZY, "__version__"])
 if TYPE_CHECKING:
     from robench import metrics, params, registry
     from robench.api import list_tasks, make_task
+    from robench.method import Method, MethodConfig, make_method
     from robench.params import Box, DriftingStream, Param, TruncatedNormal, Uniform, blocks
+    from robench.ppo.config import PPOConfig
+    from robench.ppo.policy import Policy
+    from robench.suite import load_suite
     from robench.task import Task
+    from robench.trial import TrialSpec, run_trial
 
 
 def __getattr__(name: str) -> Any:
