@@ -329,7 +329,7 @@ def report_command(
     else:
         sys.stdout.write(tidy_csv(report))
     if out is not None:
-        written = write_report_files(report, results, out, with_paper=paper)
+        written = write_report_files(report, out, with_paper=paper)
         err_console.print(f"wrote {len(written)} files to {out}/ (report.md and figures)")
 
 

@@ -25,11 +25,11 @@ def _plt():
     return plt
 
 
-def _trial_dirs(report: Report, root: Path, method: str, task: str, train_k) -> list[Path]:
+def _trial_dirs(report: Report, method: str, task: str, train_k) -> list[Path]:
     p = report.planned
     sel = p[(p.method == method) & (p.task == task) & (p.status == "done")]
     sel = sel[sel.train_k.isna()] if train_k is None else sel[sel.train_k == train_k]
-    return [root / r.suite / r.trial_id for r in sel.itertuples()]
+    return [Path(r.path) for r in sel.itertuples()]
 
 
 def _uor_k(report: Report, method: str, task: str, wanted: float):
@@ -62,13 +62,12 @@ def heatmap_values(grids: list[pd.DataFrame], names: tuple[str, str], k: float =
         return np.nanmean(per_seed, axis=0) if len(grids) else per_seed[0]
 
 
-def plot_heatmaps(report: Report, root: str | Path, task: str, out: str | Path) -> dict:
+def plot_heatmaps(report: Report, task: str, out: str | Path) -> dict:
     """One figure per task: an E_1 heat map per method over the 10×10 sub-ranges (UOR methods
     trained at k = 1). Returns ``{method: values}``."""
     from robench.api import make_task
 
     plt = _plt()
-    root = Path(root)
     space = make_task(task).space
     if space.dim != 2:
         return {}
@@ -76,7 +75,7 @@ def plot_heatmaps(report: Report, root: str | Path, task: str, out: str | Path) 
     values = {}
     for method in report.methods:
         k = _uor_k(report, method, task, 1.0)
-        dirs = [d for d in _trial_dirs(report, root, method, task, k) if (d / "grid.csv").exists()]
+        dirs = [d for d in _trial_dirs(report, method, task, k) if (d / "grid.csv").exists()]
         if dirs:
             values[method] = heatmap_values([pd.read_csv(d / "grid.csv") for d in dirs], names)
     if not values:
@@ -121,21 +120,18 @@ def art_groups(returns: np.ndarray, groups: int = 10) -> np.ndarray:
     return np.array([chunk.mean() for chunk in np.array_split(r, groups)])
 
 
-def plot_art(
-    report: Report, root: str | Path, task: str, out: str | Path, ks=(0, 1, 5, 21)
-) -> dict:
+def plot_art(report: Report, task: str, out: str | Path, ks=(0, 1, 5, 21)) -> dict:
     """Normalised ART differences between consecutive k for DB-UOR and DF-UOR:
     ``(ART_{k'} − ART_k) / |ART_k|`` per group, test returns pooled over seeds.
     Returns ``{method: {(k, k'): differences}}``."""
     plt = _plt()
-    root = Path(root)
     result: dict = {}
     for method in ("db-uor", "df-uor"):
         p = report.planned[(report.planned.method == method) & (report.planned.task == task)]
         trained = [k for k in ks if k in set(p.train_k.dropna())]
         pooled = {}
         for k in trained:
-            dirs = _trial_dirs(report, root, method, task, float(k))
+            dirs = _trial_dirs(report, method, task, float(k))
             if dirs:
                 pooled[k] = np.concatenate([pd.read_csv(d / "eval.csv")["return"] for d in dirs])
         groups = min([10, *(r.size for r in pooled.values())])
@@ -164,17 +160,16 @@ def plot_art(
     return result
 
 
-def plot_training_curves(report: Report, root: str | Path, task: str, out: str | Path) -> dict:
+def plot_training_curves(report: Report, task: str, out: str | Path) -> dict:
     """Mean return, E_k and worst-10% of the training episodes against env steps, mean ± std
     band over seeds, one line per method (UOR methods at k = 1). Returns the plotted means."""
     plt = _plt()
-    root = Path(root)
     panels = [("mean_return", "mean return"), ("e_k", "E_k (training k)"), ("worst10", "worst 10%")]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=DPI)
     drawn = {}
     for method in report.methods:
         k = _uor_k(report, method, task, 1.0)
-        dirs = [d for d in _trial_dirs(report, root, method, task, k) if (d / "curve.csv").exists()]
+        dirs = [d for d in _trial_dirs(report, method, task, k) if (d / "curve.csv").exists()]
         if not dirs:
             continue
         curves = [pd.read_csv(d / "curve.csv") for d in dirs]

@@ -101,6 +101,7 @@ def _planned(root: Path, suite: str | None, trials: pd.DataFrame) -> pd.DataFram
                     "seed": spec["seed"],
                     "train_k": None if k is None else float(k),
                     "status": status.get((s, tid), "missing"),
+                    "path": str(root / s / tid),
                 }
             )
             seen.add((s, tid))
@@ -116,10 +117,11 @@ def _planned(root: Path, suite: str | None, trials: pd.DataFrame) -> pd.DataFram
                     "seed": r.seed,
                     "train_k": None if k is None or pd.isna(k) else float(k),
                     "status": r.status,
+                    "path": r.path,
                 }
             )
     return pd.DataFrame(
-        rows, columns=["suite", "trial_id", "method", "task", "seed", "train_k", "status"]
+        rows, columns=["suite", "trial_id", "method", "task", "seed", "train_k", "status", "path"]
     )
 
 
@@ -136,6 +138,8 @@ def trial_scores(
     root = Path(root)
     if not root.exists():
         raise ReportError(f"{root}: no results here (run a suite first: robench run SUITE)")
+    if (root / "suite.json").exists() and suite is None:  # given one suite's own folder
+        root, suite = root.parent, root.name
     trials = load_trials(root, suite)
     planned = _planned(root, suite, trials)
     if planned.empty:
@@ -151,7 +155,7 @@ def trial_scores(
     specs = _metric_specs(ks)
     rows = []
     for r in done.itertuples():
-        returns = pd.read_csv(root / r.suite / r.trial_id / "eval.csv")["return"].to_numpy()
+        returns = pd.read_csv(Path(r.path) / "eval.csv")["return"].to_numpy()
         for metric, (k, _) in specs.items():
             rows.append(
                 {

@@ -209,7 +209,7 @@ def tidy_csv(report: Report) -> str:
     return report.table[cols].to_csv(index=False)
 
 
-def write_report_files(report: Report, root, out, with_paper: bool = False) -> list:
+def write_report_files(report: Report, out, with_paper: bool = False) -> list:
     """Write ``report.md``, ``tables.csv``, ``stats.csv`` and every figure into ``out``."""
     from pathlib import Path
 
@@ -226,7 +226,7 @@ def write_report_files(report: Report, root, out, with_paper: bool = False) -> l
             ("curves", plots.plot_training_curves),
         ):
             path = out / f"{name}-{task}.png"
-            if fn(report, root, task, path):
+            if fn(report, task, path):
                 figures.append(path.name)
     write_atomic(out / "report.md", render_markdown(report, with_paper, figures))
     write_atomic(out / "tables.csv", tidy_csv(report))

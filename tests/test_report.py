@@ -184,7 +184,7 @@ def test_figures_render_with_the_expected_size(store, tmp_path):
     import matplotlib.image
 
     r = build_report(store)
-    written = write_report_files(r, store, tmp_path / "out")
+    written = write_report_files(r, tmp_path / "out")
     names = {p.name for p in written}
     assert {
         "report.md",
