@@ -322,10 +322,10 @@ def report_command(
         _fail(str(exc), code=1)
     if fmt is ReportFormat.rich:
         render_rich(report, console, with_paper=paper)
-    elif fmt is ReportFormat.md:
-        console.print(render_markdown(report, paper), markup=False, highlight=False)
+    elif fmt is ReportFormat.md:  # raw text: no wrapping at the terminal's width
+        sys.stdout.write(render_markdown(report, paper) + "\n")
     elif fmt is ReportFormat.latex:
-        console.print(render_latex(report), markup=False, highlight=False)
+        sys.stdout.write(render_latex(report) + "\n")
     else:
         sys.stdout.write(tidy_csv(report))
     if out is not None:
