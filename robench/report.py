@@ -76,10 +76,6 @@ def _metric_specs(ks: tuple[float, ...]) -> dict[str, tuple[float | None, float]
     return specs
 
 
-def _label(name: str) -> str:
-    return METHOD_LABELS.get(name, name)
-
-
 def _planned(root: Path, suite: str | None, trials: pd.DataFrame) -> pd.DataFrame:
     """Every planned trial (from each suite's ``suite.json``) with its status."""
     rows = []

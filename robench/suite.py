@@ -153,7 +153,7 @@ def _loc(loc: tuple) -> str:
     return ".".join(str(p) for p in loc)
 
 
-def _pydantic_message(exc: ValidationError, data: dict) -> str:
+def _pydantic_message(exc: ValidationError) -> str:
     errors = exc.errors()
     # an unknown key is usually a misspelt known one, which is then also "missing": say the former
     err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
@@ -302,7 +302,7 @@ def build_suite(data: dict[str, Any], path: Path | None = None) -> Suite:
     try:
         model = SuiteModel.model_validate(data)
     except ValidationError as exc:
-        raise SuiteError(_pydantic_message(exc, data)) from None
+        raise SuiteError(_pydantic_message(exc)) from None
 
     for i, task in enumerate(model.tasks):
         if task not in task_registry:
