@@ -13,19 +13,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from robench.method import Method, MethodConfig
+from robench.method import Method, SampledConfig
 
 
 @dataclass
-class DRConfig(MethodConfig):
-    """Settings of DR-U and DR-G."""
-
-    episodes_per_round: int = 8
-    """Episodes per plan; the core repeats the plan until ``ppo.steps_per_iteration`` steps."""
-
-    def validate(self) -> None:
-        if self.episodes_per_round < 1:
-            raise ValueError(f"episodes_per_round: must be >= 1, got {self.episodes_per_round}")
+class DRConfig(SampledConfig):
+    """Settings of DR-U and DR-G: ``episodes_per_round`` (default 8) only."""
 
 
 class _DR(Method):

@@ -17,11 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robench.method import Method, MethodConfig
+from robench.method import Method, SampledConfig
 
 
 @dataclass
-class EPOptConfig(MethodConfig):
+class EPOptConfig(SampledConfig):
     """Settings of EPOpt-ε."""
 
     episodes_per_round: int = 100
@@ -32,10 +32,9 @@ class EPOptConfig(MethodConfig):
     """Iterations at the start during which ε = 1 (all episodes kept)."""
 
     def validate(self) -> None:
+        super().validate()
         if not 0.0 < self.epsilon <= 1.0:
             raise ValueError(f"epsilon: must be in (0, 1], got {self.epsilon}")
-        if self.episodes_per_round < 1:
-            raise ValueError(f"episodes_per_round: must be >= 1, got {self.episodes_per_round}")
         if self.warmup_iterations < 0:
             raise ValueError(f"warmup_iterations: must be >= 0, got {self.warmup_iterations}")
 

@@ -22,11 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robench.method import Method, MethodConfig
+from robench.method import Method, SampledConfig
 
 
 @dataclass
-class MRPOConfig(MethodConfig):
+class MRPOConfig(SampledConfig):
     """Settings of MRPO."""
 
     episodes_per_round: int = 100
@@ -41,8 +41,7 @@ class MRPOConfig(MethodConfig):
     """Cap on κ; None for no cap."""
 
     def validate(self) -> None:
-        if self.episodes_per_round < 1:
-            raise ValueError(f"episodes_per_round: must be >= 1, got {self.episodes_per_round}")
+        super().validate()
         if not 0.0 < self.worst_fraction <= 1.0:
             raise ValueError(f"worst_fraction: must be in (0, 1], got {self.worst_fraction}")
         if self.kappa0 < 0:

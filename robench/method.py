@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from robench.ppo.rollout import Episode
     from robench.task import Task
 
-__all__ = ["Method", "MethodConfig", "make_method"]
+__all__ = ["Method", "MethodConfig", "SampledConfig", "make_method"]
 
 
 @dataclass
@@ -35,6 +35,18 @@ class MethodConfig:
 
     def __post_init__(self) -> None:
         self.validate()
+
+
+@dataclass
+class SampledConfig(MethodConfig):
+    """Settings of a method whose plan draws i.i.d. environments (the default plan)."""
+
+    episodes_per_round: int = 8
+    """Environments drawn per plan; the core repeats the plan until ``ppo.steps_per_iteration``."""
+
+    def validate(self) -> None:
+        if self.episodes_per_round < 1:
+            raise ValueError(f"episodes_per_round: must be >= 1, got {self.episodes_per_round}")
 
 
 class Method:
@@ -96,7 +108,7 @@ class Method:
 
     def plan(self, rng: np.random.Generator, iteration: int) -> list[dict[str, float]]:
         """Parameters of this round's episodes. Default: ``episodes_per_round`` i.i.d. draws
-        from :attr:`training_distribution`."""
+        from :attr:`training_distribution` (methods using it take a :class:`SampledConfig`)."""
         assert self.task is not None, "setup() was not called"
         n = int(self.config.episodes_per_round)
         return self.task.space.to_dicts(self.training_distribution.sample(rng, n))

@@ -154,6 +154,14 @@ class ActorCritic:
             if i > 0:
                 g = g @ self.params[f"{net}.{i}.weight"].T
 
+    def _grad_views(self, grad_out: np.ndarray) -> dict[str, np.ndarray]:
+        """Named views into a flat gradient buffer, built once per buffer (a hot path)."""
+        cached = getattr(self, "_grad_cache", None)
+        if cached is None or cached[0] is not grad_out:
+            views = {n: grad_out[sl].reshape(self.params[n].shape) for n, sl in self.slices.items()}
+            self._grad_cache = (grad_out, views)
+        return self._grad_cache[1]
+
     def ppo_loss_and_grad(
         self,
         obs: np.ndarray,
@@ -176,7 +184,7 @@ class ActorCritic:
         """
         p = self.params
         m = obs.shape[0]
-        grad = {name: grad_out[sl].reshape(p[name].shape) for name, sl in self.slices.items()}
+        grad = self._grad_views(grad_out)
 
         # actor
         hs_pi: list[np.ndarray] = []
