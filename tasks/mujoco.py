@@ -122,6 +122,10 @@ class MujocoTask(Task):
         description: One line, including the plain env's friction values.
         version: Task version.
         terminates_early: False for robots whose episodes always run to the step limit.
+        kernel: Name of the batched step kernel in :mod:`robench.tasks.mujoco_batch`
+            (``KERNELS``) that steps this robot for the rollout core; None: Gymnasium's own
+            ``step`` (a task built on another XML or env class must not reuse a kernel that
+            does not match it).
     """
 
     def __init__(
@@ -134,6 +138,7 @@ class MujocoTask(Task):
         description: str,
         version: int = 0,
         terminates_early: bool = True,
+        kernel: str | None = None,
     ) -> None:
         super().__init__(
             name,
@@ -147,6 +152,7 @@ class MujocoTask(Task):
         )
         self.gym_name = gym_name
         self.env_class = env_class
+        self.kernel = kernel
 
     @property
     def gym_id(self) -> str:
@@ -165,6 +171,17 @@ class MujocoTask(Task):
     def make_unwrapped(self, params: Mapping[str, float] | None = None, **kwargs: Any):
         """The parametric env without a time limit (what the rollout core steps)."""
         return _parametric_class(self._base_class())(self, params, **kwargs)
+
+    def make_stepper(self, n: int, **kwargs: Any):
+        """``n`` parametric envs stepped as one batch by the robot's kernel (equal to
+        Gymnasium's ``step`` to float64 round-off; see :mod:`robench.tasks.mujoco_batch`),
+        or Gymnasium's own ``step`` when the task has no kernel."""
+        from robench.tasks.mujoco_batch import make_stepper
+
+        from robench.stepping import GymStepper
+
+        envs = [self.make_unwrapped(**kwargs) for _ in range(n)]
+        return make_stepper(envs, self.kernel) or GymStepper(envs)
 
     def make_env(self, params: Mapping[str, float] | None = None, **kwargs: Any):
         """A parametric env truncated at the task's step limit.
@@ -246,6 +263,7 @@ inverted_pendulum = MujocoTask(
     _density_friction_box(),
     1000,
     "cart-pole balance (not in the paper: a quick sanity task); plain v5 friction 1.0",
+    kernel="inverted-pendulum",
 )
 
 hopper = MujocoTask(
@@ -255,6 +273,7 @@ hopper = MujocoTask(
     _density_friction_box(),
     1000,
     "one-legged hopper; plain v5 friction: floor 1.0, torso/thigh/leg 0.9, foot 2.0",
+    kernel="hopper",
 )
 half_cheetah = MujocoTask(
     "half-cheetah",
@@ -264,6 +283,7 @@ half_cheetah = MujocoTask(
     1000,
     "planar cheetah; plain v5 friction: 0.4 on every geom, floor included",
     terminates_early=False,
+    kernel="half-cheetah",
 )
 walker2d = MujocoTask(
     "walker2d",
@@ -272,6 +292,7 @@ walker2d = MujocoTask(
     _density_friction_box(),
     1000,
     "planar biped; plain v5 friction: floor 0.7, body 0.9, both feet 1.9",
+    kernel="walker2d",
 )
 ant = MujocoTask(
     "ant",
@@ -280,6 +301,7 @@ ant = MujocoTask(
     _density_friction_box(),
     1000,
     "four-legged ant; plain v5 friction: 1.0 on every geom (XML density 5, scaled relatively)",
+    kernel="ant",
 )
 humanoid = MujocoTask(
     "humanoid",
@@ -288,6 +310,7 @@ humanoid = MujocoTask(
     _density_friction_box(),
     1000,
     "3-D humanoid; plain v5 friction: 1.0 on every geom, floor included",
+    kernel="humanoid",
 )
 reacher = ReacherTask(
     "reacher",
@@ -298,6 +321,7 @@ reacher = ReacherTask(
     "two-link arm reaching a target; plain v5: link radius 0.01, links 0.1, fingertip at 0.11 "
     "(no contacts, so friction does not apply)",
     terminates_early=False,
+    kernel="reacher",
 )
 
 PAPER_TASKS = (hopper, half_cheetah, walker2d, ant, humanoid, reacher)

@@ -79,6 +79,10 @@ class PPOConfig:
     """Normalised observations are clipped to ±obs_clip."""
     num_envs: int = 8
     """Environments stepped side by side in one process (batched policy inference)."""
+    stepping: Literal["batched", "gym"] = "batched"
+    """How the envs are stepped: ``batched``, the task's batched stepper where it has one
+    (observations, rewards and terminations equal to Gymnasium's ``step``, tested per task);
+    ``gym``, each env through its Gymnasium ``step`` (the reference)."""
     steps_per_iteration: int = 2048
     """Minimum env steps sampled per iteration: the method's plan is repeated until reached
     (complete episodes only, so an iteration may exceed it). 0: one plan per iteration."""
@@ -109,6 +113,7 @@ class PPOConfig:
                 "lr_schedule must be 'constant' or 'linear'",
             ),
             (self.reward_clip > 0, "reward_clip must be > 0"),
+            (self.stepping in ("batched", "gym"), "stepping must be 'batched' or 'gym'"),
         ]
         for ok, message in checks:
             if not ok:

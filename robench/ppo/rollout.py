@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robench.ppo.policy import LOG_2PI, Policy
+from robench.stepping import GymStepper, Stepper
 
 __all__ = ["Batch", "Episode", "collect"]
 
@@ -89,7 +90,7 @@ class Batch:
 
 
 def collect(
-    envs: Sequence,
+    envs: Stepper | Sequence,
     policy: Policy,
     plan: Sequence[dict[str, float]] | Callable[[], Sequence[dict[str, float]]],
     max_episode_steps: int,
@@ -103,8 +104,9 @@ def collect(
     """Run planned episodes to completion and return their samples.
 
     Args:
-        envs: Unwrapped parametric envs (no time limit of their own); at most ``len(envs)``
-            episodes run at once.
+        envs: A :class:`~robench.stepping.Stepper` (``robench.stepping.make_stepper``), or a
+            list of unwrapped parametric envs (no time limit of their own), stepped through
+            Gymnasium; at most ``n`` episodes run at once.
         policy: The policy to run; its weights and normaliser are frozen for the rollout.
         plan: The parameters of each episode, in order; or a callable returning the next round
             of them, called again (when the queue runs dry) until ``min_steps`` steps have been
@@ -122,6 +124,7 @@ def collect(
     Returns:
         The :class:`Batch`, episodes in plan order.
     """
+    stepper = envs if isinstance(envs, Stepper) else GymStepper(envs)
     next_round = plan if callable(plan) else None
     queue: list[dict[str, float]] = list(next_round() if next_round else plan)
     if not queue:
@@ -144,10 +147,11 @@ def collect(
             return raw
         return np.clip((raw - normalizer[0]) / normalizer[1], -clip, clip)
 
-    n_slots = len(envs)
+    n_slots = stepper.n
     slot_episode = np.full(n_slots, -1)
     slot_steps = np.zeros(n_slots, dtype=np.int64)
-    current_obs: list[np.ndarray | None] = [None] * n_slots
+    obs_dim = stepper.observation_space.shape[0]
+    current_obs = np.zeros((n_slots, obs_dim))  # each slot's latest raw observation
     rets: list[float] = []
     lengths: list[int] = []
     terminated: list[bool] = []
@@ -162,23 +166,19 @@ def collect(
                 return False
             queue.extend(next_round())
         seed = int(seed_rng.integers(0, 2**31 - 1)) if seed_rng is not None else reset_seeds[e]
-        obs, _ = envs[slot].reset(seed=int(seed), options={"params": queue[e]})
+        current_obs[slot] = stepper.reset(slot, int(seed), queue[e])
         rets.append(0.0)
         lengths.append(0)
         terminated.append(False)
         slot_episode[slot] = e
         slot_steps[slot] = 0
-        current_obs[slot] = obs
         return True
 
     active = [s for s in range(n_slots) if start(s)]
     chunks: dict[str, list[np.ndarray]] = {k: [] for k in ("x", "raw", "a", "lp", "r", "e")}
 
-    obs_dim = envs[0].observation_space.shape[0]
     while active:
-        raw = np.empty((len(active), obs_dim))
-        for j, s in enumerate(active):
-            raw[j] = current_obs[s]
+        raw = current_obs[active]
         x = normalize(raw)
         mean = net.mean(x)
         if deterministic:
@@ -188,24 +188,22 @@ def collect(
             a = mean + std * noise
         a_env = np.clip(a, low, high)
         ids = slot_episode[active]
-        r = np.empty(len(active))
         total_steps += len(active)
+        next_obs, r, term = stepper.step(active, a_env)
+        current_obs[active] = next_obs  # a slot whose episode ends gets its next reset below
         still = []
         for j, s in enumerate(active):
-            obs, reward, term, _, _ = envs[s].step(a_env[j])
             e = ids[j]
-            r[j] = reward
-            rets[e] += reward
+            rets[e] += r[j]
             slot_steps[s] += 1
-            if term or slot_steps[s] >= max_episode_steps:
+            if term[j] or slot_steps[s] >= max_episode_steps:
                 lengths[e] = int(slot_steps[s])
-                terminated[e] = bool(term)
-                if not term and record:
-                    final_obs[e] = obs
+                terminated[e] = bool(term[j])
+                if not term[j] and record:
+                    final_obs[e] = next_obs[j]
                 if start(s):
                     still.append(s)
             else:
-                current_obs[s] = obs
                 still.append(s)
         if record:
             chunks["x"].append(x)

@@ -18,6 +18,7 @@ from robench.ppo.policy import Policy
 from robench.ppo.rewards import RewardScale, scaled_rewards
 from robench.ppo.rollout import collect
 from robench.ppo.update import make_optimizer, sample_weights, update
+from robench.stepping import make_stepper
 
 __all__ = ["TrainResult", "train"]
 
@@ -99,9 +100,9 @@ def train(
     init_rng, plan_rng, noise_rng, env_rng, mb_rng, setup_rng = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(6)
     )
-    envs = [task.make_unwrapped() for _ in range(config.num_envs)]
-    space = envs[0].observation_space
-    act = envs[0].action_space
+    stepper = make_stepper(task, config.num_envs, config.stepping)
+    space = stepper.observation_space
+    act = stepper.action_space
     policy = Policy.create(space.shape[0], act.shape[0], act.low, act.high, config, init_rng)
     optimizer = make_optimizer(policy.net, config)
     reward_scale = RewardScale(config.gamma)
@@ -165,7 +166,7 @@ def train(
     while not budget.exhausted(steps, iteration, episodes):
         method.progress = budget.progress(steps, iteration, episodes)
         batch = collect(
-            envs,
+            stepper,
             policy,
             lambda: method.plan(plan_rng, iteration),  # noqa: B023 - called within this loop
             task.max_episode_steps,
@@ -233,6 +234,5 @@ def train(
         if checkpoint is not None and due and not budget.exhausted(steps, iteration, episodes):
             checkpoint(state())
             last_checkpoint = time.perf_counter()
-    for env in envs:
-        env.close()
+    stepper.close()
     return TrainResult(policy, pd.DataFrame(rows, columns=CURVE_COLUMNS), steps)

@@ -1,0 +1,390 @@
+"""Batched stepping of the MuJoCo robots: Gymnasium v5's ``step`` rewritten for a whole batch.
+
+A Gymnasium v5 ``env.step`` spends more time in Python (``is_healthy``, ``state_vector``,
+``_get_obs``, the reward terms, the info dict) than in MuJoCo's ``mj_step``. A
+:class:`MujocoStepper` keeps the Gymnasium envs (their models, data, parametric physics and
+``reset``, noise rules included, are used as they are) and replaces only ``step``: one loop
+sets each env's controls and calls ``mj_step``, copies the few arrays the robot needs (``qpos``,
+``qvel``, ``cfrc_ext``, …) into batch arrays, and a :class:`Kernel` computes observations,
+rewards and terminations for the batch with numpy, by the same formulas and on the same values
+as the v5 source (cited per kernel). ``tests/test_stepping.py`` checks every robot against
+Gymnasium over whole episodes: identical terminations, observations and rewards to float64
+round-off.
+
+A kernel reads the env's own reward weights and ranges (``env._ctrl_cost_weight``, …), so an
+env built with other v5 keyword arguments keeps them; options that change the observation's
+layout (``exclude_current_positions_from_observation=False``, …) are not kernelled, and
+:func:`make_stepper` falls back to Gymnasium's own ``step`` for them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = ["KERNELS", "Kernel", "MujocoStepper", "make_stepper"]
+
+
+class Kernel:
+    """One robot's ``step`` for a batch.
+
+    Attributes:
+        fields: ``mjData`` arrays copied after each step (each ``(k, *shape)`` in ``g``).
+        post_constraint: Whether the robot reads ``cfrc_ext`` (or another quantity that only
+            ``mj_rnePostConstraint`` computes), which Gymnasium calls after every ``mj_step``.
+    """
+
+    fields: tuple[str, ...] = ("qpos", "qvel")
+    post_constraint: bool = False
+
+    def __init__(self, env: Any) -> None:
+        self.dt = float(env.dt)
+
+    @staticmethod
+    def supports(env: Any) -> bool:
+        """Whether ``env``'s options are the ones this kernel implements."""
+        return getattr(env, "_exclude_current_positions_from_observation", True) is True
+
+    def position(self, g: Mapping[str, np.ndarray], mass: np.ndarray) -> np.ndarray | None:
+        """``(k, m)`` coordinates whose change over a step is the reward's velocity (None: the
+        reward has no velocity term). ``mass``: ``(k, nbody)`` body masses of each slot."""
+        return None
+
+    def compute(
+        self,
+        g: Mapping[str, np.ndarray],
+        actions: np.ndarray,
+        before: np.ndarray | None,
+        after: np.ndarray | None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - abstract
+        """``(obs, rewards, terminated)`` of the batch from the copied arrays ``g``."""
+        raise NotImplementedError
+
+
+def _ctrl_cost(weight: float, actions: np.ndarray) -> np.ndarray:
+    # v5: ctrl_cost_weight * np.sum(np.square(action))
+    return weight * np.square(actions).sum(axis=1)
+
+
+class _Planar(Kernel):
+    """Hopper, Walker 2d and Half Cheetah (``hopper_v5.py``, ``walker2d_v5.py``,
+    ``half_cheetah_v5.py``): ``x_velocity = (qpos[0]_after − qpos[0]_before) / dt`` and
+    ``obs = [qpos[1:], qvel]`` (qvel clipped to ±10 for Hopper and Walker 2d)."""
+
+    clip_velocity = True
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self.forward_weight = float(env._forward_reward_weight)
+        self.ctrl_weight = float(env._ctrl_cost_weight)
+
+    def position(self, g, mass):
+        return g["qpos"][:, :1]
+
+    def observe(self, g: Mapping[str, np.ndarray]) -> np.ndarray:
+        qvel = np.clip(g["qvel"], -10, 10) if self.clip_velocity else g["qvel"]
+        return np.concatenate((g["qpos"][:, 1:], qvel), axis=1)
+
+    def forward(self, actions, before, after) -> np.ndarray:
+        x_velocity = (after[:, 0] - before[:, 0]) / self.dt
+        return self.forward_weight * x_velocity
+
+
+class _HealthyPlanar(_Planar):
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self.healthy_reward = float(env._healthy_reward)
+        self.terminate = bool(env._terminate_when_unhealthy)
+        self.z_range = env._healthy_z_range
+        self.angle_range = env._healthy_angle_range
+
+    def healthy(self, g) -> np.ndarray:
+        z, angle = g["qpos"][:, 1], g["qpos"][:, 2]
+        min_z, max_z = self.z_range
+        min_angle, max_angle = self.angle_range
+        return (min_z < z) & (z < max_z) & (min_angle < angle) & (angle < max_angle)
+
+    def compute(self, g, actions, before, after):
+        healthy = self.healthy(g)
+        # v5: rewards = forward + healthy_reward * is_healthy; reward = rewards - ctrl_cost
+        rewards = self.forward(actions, before, after) + healthy * self.healthy_reward
+        reward = rewards - _ctrl_cost(self.ctrl_weight, actions)
+        terminated = ~healthy & self.terminate
+        return self.observe(g), reward, terminated
+
+
+class HopperKernel(_HealthyPlanar):
+    """Hopper v5: healthy when every entry of ``state_vector()[2:]`` lies in
+    ``healthy_state_range``, z in ``healthy_z_range`` and the angle in
+    ``healthy_angle_range`` (all bounds strict)."""
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self.state_range = env._healthy_state_range
+
+    def healthy(self, g):
+        state = np.concatenate((g["qpos"], g["qvel"]), axis=1)[:, 2:]
+        lo, hi = self.state_range
+        return super().healthy(g) & ((lo < state) & (state < hi)).all(axis=1)
+
+
+class Walker2dKernel(_HealthyPlanar):
+    """Walker 2d v5: healthy when z and the angle lie in their ranges (strict bounds)."""
+
+
+class HalfCheetahKernel(_Planar):
+    """Half Cheetah v5: ``reward = forward − ctrl_cost``, never terminates, qvel unclipped."""
+
+    clip_velocity = False
+
+    def compute(self, g, actions, before, after):
+        reward = self.forward(actions, before, after) - _ctrl_cost(self.ctrl_weight, actions)
+        return self.observe(g), reward, np.zeros(len(actions), dtype=bool)
+
+
+class AntKernel(Kernel):
+    """Ant v5 (``ant_v5.py``): velocity of the main body's ``xpos``; contact forces
+    ``clip(cfrc_ext, contact_force_range)`` in the observation (``[1:]``) and in
+    ``contact_cost = weight · Σ clip(cfrc_ext)²``; healthy when the state is finite and
+    ``min_z <= qpos[2] <= max_z`` (inclusive bounds, unlike Hopper's)."""
+
+    fields = ("qpos", "qvel", "xpos", "cfrc_ext")
+    post_constraint = True
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        body = env._main_body
+        self.main_body = body if isinstance(body, int) else int(env.model.body(body).id)
+        self.forward_weight = float(env._forward_reward_weight)
+        self.ctrl_weight = float(env._ctrl_cost_weight)
+        self.contact_weight = float(env._contact_cost_weight)
+        self.healthy_reward = float(env._healthy_reward)
+        self.terminate = bool(env._terminate_when_unhealthy)
+        self.z_range = env._healthy_z_range
+        self.force_range = env._contact_force_range
+
+    @staticmethod
+    def supports(env: Any) -> bool:
+        return Kernel.supports(env) and env._include_cfrc_ext_in_observation is True
+
+    def position(self, g, mass):
+        return g["xpos"][:, self.main_body, :2]
+
+    def compute(self, g, actions, before, after):
+        k = len(actions)
+        qpos, qvel = g["qpos"], g["qvel"]
+        forces = np.clip(g["cfrc_ext"], *self.force_range)
+        x_velocity = (after[:, 0] - before[:, 0]) / self.dt
+        state = np.concatenate((qpos, qvel), axis=1)
+        min_z, max_z = self.z_range
+        healthy = np.isfinite(state).all(axis=1) & (min_z <= qpos[:, 2]) & (qpos[:, 2] <= max_z)
+        contact_cost = self.contact_weight * np.square(forces).reshape(k, -1).sum(axis=1)
+        rewards = x_velocity * self.forward_weight + healthy * self.healthy_reward
+        costs = _ctrl_cost(self.ctrl_weight, actions) + contact_cost
+        obs = np.concatenate((qpos[:, 2:], qvel, forces[:, 1:].reshape(k, -1)), axis=1)
+        return obs, rewards - costs, ~healthy & self.terminate
+
+
+class HumanoidKernel(Kernel):
+    """Humanoid v5 (``humanoid_v5.py``): velocity of the mass centre
+    ``Σ_b m_b xipos_b / Σ_b m_b`` (x, y); ``obs = [qpos[2:], qvel, cinert[1:], cvel[1:],
+    qfrc_actuator[6:], cfrc_ext[1:]]``; ``ctrl_cost = weight · Σ ctrl²``; ``contact_cost =
+    clip(weight · Σ cfrc_ext², contact_cost_range)``; healthy when ``min_z < qpos[2] < max_z``."""
+
+    fields = ("qpos", "qvel", "xipos", "cinert", "cvel", "qfrc_actuator", "cfrc_ext")
+    post_constraint = True
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self.forward_weight = float(env._forward_reward_weight)
+        self.ctrl_weight = float(env._ctrl_cost_weight)
+        self.contact_weight = float(env._contact_cost_weight)
+        self.contact_range = env._contact_cost_range
+        self.healthy_reward = float(env._healthy_reward)
+        self.terminate = bool(env._terminate_when_unhealthy)
+        self.z_range = env._healthy_z_range
+
+    @staticmethod
+    def supports(env: Any) -> bool:
+        flags = (
+            "_include_cinert_in_observation",
+            "_include_cvel_in_observation",
+            "_include_qfrc_actuator_in_observation",
+            "_include_cfrc_ext_in_observation",
+        )
+        return Kernel.supports(env) and all(getattr(env, f) is True for f in flags)
+
+    def position(self, g, mass):
+        # v5 mass_center: einsum("b,bj->j", body_mass, xipos) / body_mass.sum()
+        num = np.einsum("kb,kbj->kj", mass, g["xipos"])
+        return (num / mass.sum(axis=1)[:, None])[:, 0:2]
+
+    def compute(self, g, actions, before, after):
+        k = len(actions)
+        qpos = g["qpos"]
+        x_velocity = (after[:, 0] - before[:, 0]) / self.dt
+        min_z, max_z = self.z_range
+        healthy = (min_z < qpos[:, 2]) & (qpos[:, 2] < max_z)
+        forces = g["cfrc_ext"].reshape(k, -1)
+        contact_cost = np.clip(
+            self.contact_weight * np.square(forces).sum(axis=1), *self.contact_range
+        )
+        rewards = self.forward_weight * x_velocity + healthy * self.healthy_reward
+        # v5 squares data.ctrl, which holds the action exactly (MuJoCo clamps internally)
+        costs = _ctrl_cost(self.ctrl_weight, actions) + contact_cost
+        obs = np.concatenate(
+            (
+                qpos[:, 2:],
+                g["qvel"],
+                g["cinert"][:, 1:].reshape(k, -1),
+                g["cvel"][:, 1:].reshape(k, -1),
+                g["qfrc_actuator"][:, 6:],
+                forces[:, 6:],
+            ),
+            axis=1,
+        )
+        return obs, rewards - costs, ~healthy & self.terminate
+
+
+class ReacherKernel(Kernel):
+    """Reacher v5 (``reacher_v5.py``): ``vec = xpos[fingertip] − xpos[target]``;
+    ``reward = −‖vec‖·w_dist − Σa²·w_ctrl``; ``obs = [cos θ, sin θ, qpos[2:], qvel[:2],
+    vec[:2]]`` with θ = qpos[:2]; never terminates."""
+
+    fields = ("qpos", "qvel", "xpos")
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self.dist_weight = float(env._reward_dist_weight)
+        self.ctrl_weight = float(env._reward_control_weight)
+        self.fingertip = int(env.model.body("fingertip").id)
+        self.target = int(env.model.body("target").id)
+
+    @staticmethod
+    def supports(env: Any) -> bool:
+        return True
+
+    def compute(self, g, actions, before, after):
+        qpos, xpos = g["qpos"], g["xpos"]
+        vec = xpos[:, self.fingertip] - xpos[:, self.target]
+        # v5: np.linalg.norm(vec), i.e. sqrt(dot(vec, vec)); a stacked matmul is the same dot
+        reward_dist = -np.sqrt((vec[:, None, :] @ vec[:, :, None])[:, 0, 0]) * self.dist_weight
+        reward_ctrl = -np.square(actions).sum(axis=1) * self.ctrl_weight
+        theta = qpos[:, :2]
+        obs = np.concatenate(
+            (np.cos(theta), np.sin(theta), qpos[:, 2:], g["qvel"][:, :2], vec[:, :2]), axis=1
+        )
+        return obs, reward_dist + reward_ctrl, np.zeros(len(actions), dtype=bool)
+
+
+class InvertedPendulumKernel(Kernel):
+    """Inverted Pendulum v5: ``obs = [qpos, qvel]``; terminated when the obs is not finite or
+    ``|qpos[1]| > 0.2``; reward 1 while not terminated, else 0."""
+
+    @staticmethod
+    def supports(env: Any) -> bool:
+        return True
+
+    def compute(self, g, actions, before, after):
+        obs = np.concatenate((g["qpos"], g["qvel"]), axis=1)
+        terminated = ~np.isfinite(obs).all(axis=1) | (np.abs(obs[:, 1]) > 0.2)
+        return obs, (~terminated).astype(np.float64), terminated
+
+
+KERNELS: dict[str, type[Kernel]] = {
+    "hopper": HopperKernel,
+    "walker2d": Walker2dKernel,
+    "half-cheetah": HalfCheetahKernel,
+    "ant": AntKernel,
+    "humanoid": HumanoidKernel,
+    "reacher": ReacherKernel,
+    "inverted-pendulum": InvertedPendulumKernel,
+}
+"""Kernel of each built-in robot, by the task's ``kernel`` name."""
+
+
+class MujocoStepper:
+    """``n`` Gymnasium MuJoCo envs stepped as one batch (see the module docstring).
+
+    Args:
+        envs: Parametric unwrapped envs of one task (``task.make_unwrapped()``).
+        kernel: The robot's :class:`Kernel` class.
+    """
+
+    def __init__(self, envs: Sequence[Any], kernel: type[Kernel]) -> None:
+        import mujoco
+
+        self._mj_step = mujoco.mj_step
+        self._post_constraint = mujoco.mj_rnePostConstraint
+        self.envs = list(envs)
+        self.n = len(self.envs)
+        env = self.envs[0]
+        self.observation_space = env.observation_space
+        self.action_space = env.action_space
+        self.kernel = kernel(env)
+        self.frame_skip = int(env.frame_skip)
+        self.models = [e.model for e in self.envs]
+        self.datas = [e.data for e in self.envs]
+        self._shapes = {f: np.shape(getattr(env.data, f)) for f in self.kernel.fields}
+        self._nbody = int(env.model.nbody)
+        self._mass = np.zeros((self.n, self._nbody))
+        self._position: np.ndarray | None = None  # (n, m) coordinates after each slot's last step
+
+    def _gather(self, slots: Sequence[int]) -> dict[str, np.ndarray]:
+        g = {f: np.empty((len(slots), *shape)) for f, shape in self._shapes.items()}
+        for j, s in enumerate(slots):
+            d = self.datas[s]
+            for f in self.kernel.fields:
+                g[f][j] = getattr(d, f)
+        return g
+
+    def reset(self, slot: int, seed: int, params: Mapping[str, float]) -> np.ndarray:
+        env = self.envs[slot]
+        # the env's own reset: its parameters, mj_resetData, reset noise and mj_forward
+        obs, _ = env.reset(seed=int(seed), options={"params": dict(params)})
+        self.models[slot], self.datas[slot] = env.model, env.data  # Reacher rebuilds its model
+        self._mass[slot] = env.model.body_mass
+        position = self.kernel.position(self._gather([slot]), self._mass[slot : slot + 1])
+        if position is not None:
+            if self._position is None:
+                self._position = np.zeros((self.n, position.shape[1]))
+            self._position[slot] = position[0]
+        return np.asarray(obs, dtype=np.float64)
+
+    def step(
+        self, slots: Sequence[int] | np.ndarray, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        slots = np.asarray(slots, dtype=np.intp)
+        mj_step, post, fs = self._mj_step, self._post_constraint, self.frame_skip
+        fields, need_post = self.kernel.fields, self.kernel.post_constraint
+        g = {f: np.empty((len(slots), *shape)) for f, shape in self._shapes.items()}
+        actions = np.asarray(actions, dtype=np.float64)
+        for j, s in enumerate(slots.tolist()):
+            m, d = self.models[s], self.datas[s]
+            d.ctrl[:] = actions[j]
+            mj_step(m, d, nstep=fs)
+            if need_post:
+                post(m, d)
+            for f in fields:
+                g[f][j] = getattr(d, f)
+        before = after = None
+        if self._position is not None:
+            before = self._position[slots]
+            after = self.kernel.position(g, self._mass[slots])
+            self._position[slots] = after
+        return self.kernel.compute(g, actions, before, after)
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+def make_stepper(envs: Sequence[Any], kernel_name: str | None) -> MujocoStepper | None:
+    """A :class:`MujocoStepper` over ``envs``, or None when the robot has no kernel or the
+    envs were built with options the kernel does not implement."""
+    kernel = KERNELS.get(kernel_name) if kernel_name else None
+    if kernel is None or not kernel.supports(envs[0]):
+        return None
+    return MujocoStepper(envs, kernel)
