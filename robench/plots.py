@@ -1,10 +1,15 @@
 """The report's figures (matplotlib, Agg): E_1 heat maps, ART-difference curves, training
 curves, episode-weight diagnostics. Each plotting function also returns the numbers it drew, so
-tests can check them."""
+tests can check them.
+
+The aggregate figures across tasks (issue 15: performance profiles, interval estimates,
+probability of improvement) draw what :mod:`robench.aggregate` computed, and return the path
+they wrote."""
 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -16,8 +21,11 @@ from robench.report import METHOD_LABELS, TASK_LABELS, Report
 __all__ = [
     "art_groups",
     "heatmap_values",
+    "plot_aggregate_intervals",
     "plot_art",
     "plot_heatmaps",
+    "plot_performance_profile",
+    "plot_probability_of_improvement",
     "plot_training_curves",
     "plot_weight_diagnostics",
 ]
@@ -325,3 +333,199 @@ def plot_weight_diagnostics(report: Report, task: str, out: str | Path) -> dict:
         method: {k: {col: mean for col, (_, mean) in lines.items()} for k, lines in by_k.items()}
         for method, by_k in values.items()
     }
+
+
+# ---------------------------------------------------------------------------------------------
+# aggregate figures across tasks (issue 15), drawn from robench.aggregate's results
+
+
+def _method_label(method: str) -> str:
+    return METHOD_LABELS.get(method, method)
+
+
+def _finite(values, what: str) -> np.ndarray:
+    a = np.asarray(values, dtype=float)
+    if not np.isfinite(a).all():
+        raise ValueError(f"{what} must be finite")
+    return a
+
+
+def _ci(confidence: float) -> str:
+    return f"{confidence:.0%} stratified-bootstrap CIs"
+
+
+def _table_rows(table: pd.DataFrame, columns: Sequence[str], figure: str) -> pd.DataFrame:
+    missing = [c for c in ("method", *columns) if c not in table.columns]
+    if missing:
+        raise ValueError(
+            f"{figure}: the table lacks the columns {missing} "
+            "(pass robench.aggregate.aggregate_table's result)"
+        )
+    if table.empty:
+        raise ValueError(f"{figure}: the table has no rows")
+    return table
+
+
+def plot_performance_profile(
+    profiles: Mapping[str, tuple],
+    taus: Sequence[float] | np.ndarray,
+    out: str | Path,
+    *,
+    normalisation: str,
+    confidence: float = 0.95,
+    title: str | None = None,
+) -> Path:
+    """Performance profiles: per method the fraction of runs scoring above τ, with its band.
+
+    Args:
+        profiles: method → ``(point, low, high)``, three ``(K,)`` arrays, e.g.
+            :func:`robench.aggregate.performance_profile_interval` of each method.
+        taus: ``(K,)`` thresholds the profiles were computed at (the x axis).
+        out: Path of the PNG.
+        normalisation: What the normalised score means, e.g. ``"0 = random policy, 1 = DR-G
+            mean"``; written under the x axis.
+        confidence: The coverage the bands were computed with (named in the title).
+        title: Figure title (default: a description of the plot).
+
+    Returns:
+        ``Path(out)``.
+    """
+    t = _finite(taus, "taus")
+    if t.ndim != 1 or t.size < 2:
+        raise ValueError("plot_performance_profile: taus must be 1-D with at least 2 thresholds")
+    if not profiles:
+        raise ValueError("plot_performance_profile: no profiles to draw")
+    curves = {}
+    for method, estimate in profiles.items():
+        if len(estimate) != 3:
+            raise ValueError(f"profile of {method!r} must be (point, low, high)")
+        arrays = [_finite(a, f"profile of {method!r}") for a in estimate]
+        if any(a.shape != t.shape for a in arrays):
+            shapes = [a.shape for a in arrays]
+            raise ValueError(
+                f"profile of {method!r} has shapes {shapes}, expected {t.shape} like taus"
+            )
+        curves[method] = arrays
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=DPI, layout="constrained")
+    for i, (method, (point, low, high)) in enumerate(curves.items()):
+        color = f"C{i % 10}"
+        ax.plot(t, point, color=color, label=_method_label(method))
+        ax.fill_between(t, low, high, color=color, alpha=0.2, lw=0)
+    ax.set_xlim(t.min(), t.max())
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel(f"normalised score τ ({normalisation})")
+    ax.set_ylabel("fraction of runs with score > τ")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title or f"performance profiles (bands: {_ci(confidence)})")
+    fig.savefig(out)
+    plt.close(fig)
+    return Path(out)
+
+
+def plot_aggregate_intervals(
+    table: pd.DataFrame,
+    out: str | Path,
+    *,
+    normalisation: str,
+    confidence: float = 0.95,
+    title: str | None = None,
+) -> Path:
+    """rliable's interval estimates: one panel per aggregate (IQM, mean), one row per method,
+    the point estimate as a tick on a bar spanning its confidence interval.
+
+    Args:
+        table: :func:`robench.aggregate.aggregate_table`'s result (columns ``method``, ``iqm``,
+            ``iqm_lo``, ``iqm_hi``, ``mean``, ``mean_lo``, ``mean_hi``).
+        out: Path of the PNG.
+        normalisation: What the normalised score means (written under the x axes).
+        confidence: The coverage the table's intervals were computed with (for the title).
+        title: Figure title.
+
+    Returns:
+        ``Path(out)``.
+    """
+    panels = (("iqm", "IQM"), ("mean", "mean"))
+    columns = [f"{c}{s}" for c, _ in panels for s in ("", "_lo", "_hi")]
+    table = _table_rows(table, columns, "plot_aggregate_intervals")
+    for c in columns:
+        _finite(table[c], f"plot_aggregate_intervals: column {c!r}")
+    plt = _plt()
+    n = len(table)
+    fig, axes = plt.subplots(
+        1, 2, figsize=(8.4, 1.0 + 0.45 * n), dpi=DPI, squeeze=False, layout="constrained"
+    )
+    y = np.arange(n)[::-1]  # first method on top
+    labels = [_method_label(m) for m in table["method"]]
+    for ax, (col, name) in zip(axes[0], panels):
+        lo, hi, point = (table[f"{col}{s}"].to_numpy(float) for s in ("_lo", "_hi", ""))
+        colors = [f"C{i % 10}" for i in range(n)]
+        ax.barh(y, hi - lo, left=lo, height=0.6, color=colors, alpha=0.6)
+        ax.vlines(point, y - 0.3, y + 0.3, color="black", lw=1.5)
+        ax.set_yticks(y, labels if ax is axes[0][0] else [""] * n)
+        ax.set_title(name)
+        ax.set_xlabel("normalised score")
+        ax.grid(axis="x", alpha=0.3)
+    fig.supxlabel(normalisation, fontsize=9)
+    fig.suptitle(title or f"aggregate scores across tasks ({_ci(confidence)})")
+    fig.savefig(out)
+    plt.close(fig)
+    return Path(out)
+
+
+def plot_probability_of_improvement(
+    table: pd.DataFrame,
+    out: str | Path,
+    *,
+    reference: str,
+    confidence: float = 0.95,
+    title: str | None = None,
+) -> Path:
+    """P(method > reference) with its confidence interval, one row per method other than the
+    reference, and a dashed line at 0.5 (no difference).
+
+    Args:
+        table: :func:`robench.aggregate.aggregate_table`'s result (columns ``method``,
+            ``p_improve``, ``p_lo``, ``p_hi``) computed against ``reference``.
+        out: Path of the PNG.
+        reference: The method the table's probabilities are against (its row is left out).
+        confidence: The coverage the table's intervals were computed with (for the title).
+        title: Figure title.
+
+    Returns:
+        ``Path(out)``.
+    """
+    columns = ("p_improve", "p_lo", "p_hi")
+    table = _table_rows(table, columns, "plot_probability_of_improvement")
+    if reference not in set(table["method"]):
+        raise ValueError(
+            f"plot_probability_of_improvement: the reference {reference!r} is not in the table "
+            f"(methods: {list(table['method'])})"
+        )
+    # colours by position in the whole table, as in plot_aggregate_intervals
+    colors = [f"C{i % 10}" for i, m in enumerate(table["method"]) if m != reference]
+    rows = table[table["method"] != reference]
+    if rows.empty:
+        raise ValueError("plot_probability_of_improvement: no method besides the reference")
+    for c in columns:
+        values = _finite(rows[c], f"plot_probability_of_improvement: column {c!r}")
+        if ((values < 0) | (values > 1)).any():
+            raise ValueError(f"plot_probability_of_improvement: column {c!r} must be in [0, 1]")
+    plt = _plt()
+    n = len(rows)
+    fig, ax = plt.subplots(figsize=(6.0, 1.2 + 0.45 * n), dpi=DPI, layout="constrained")
+    y = np.arange(n)[::-1]
+    lo, hi, point = (rows[c].to_numpy(float) for c in ("p_lo", "p_hi", "p_improve"))
+    ax.barh(y, hi - lo, left=lo, height=0.6, color=colors, alpha=0.6)
+    ax.vlines(point, y - 0.3, y + 0.3, color="black", lw=1.5)
+    ax.axvline(0.5, color="grey", ls="--", lw=1)
+    ax.set_xlim(0, 1)
+    ax.set_yticks(y, [_method_label(m) for m in rows["method"]])
+    ref = _method_label(reference)
+    ax.set_xlabel(f"P(a run of the method > a run of {ref}), mean over tasks")
+    ax.grid(axis="x", alpha=0.3)
+    ax.set_title(title or f"probability of improvement over {ref} ({confidence:.0%} CIs)")
+    fig.savefig(out)
+    plt.close(fig)
+    return Path(out)
