@@ -60,7 +60,7 @@ __all__ = [
 Scores = Mapping[str, Sequence[float] | np.ndarray]
 """One method's scores: task → ``(runs,)`` scores (runs may differ between tasks)."""
 
-Seed = int | Sequence[int] | np.random.Generator
+Seed = int | Sequence[int] | np.random.SeedSequence | np.random.Generator
 
 # A run sits inside the quarter cut off by the IQM when the weight up to it is within this
 # relative tolerance of 1/4: float sums such as 3 × (1/12) then count as exactly 1/4.
@@ -395,7 +395,7 @@ def bootstrap_replicates(
             is called once per replicate with the resampled mappings).
         *scores: The score mappings, all on the same tasks; each is resampled on its own.
         reps: Number of replicates.
-        seed: Seed (or Generator) of the resampling.
+        seed: Seed (int, SeedSequence or Generator) of the resampling.
 
     Returns:
         ``(reps,)`` or ``(reps, K)`` replicates.
@@ -418,7 +418,8 @@ def stratified_bootstrap(
         statistic: As for :func:`bootstrap_replicates`.
         *scores: The score mappings, all on the same tasks.
         reps: Number of replicates (rliable uses 2000 for profiles, 50000 for intervals).
-        seed: Seed (or Generator) of the resampling; the same seed gives the same interval.
+        seed: Seed (int, SeedSequence or Generator) of the resampling; the same seed gives
+            the same interval.
         confidence: Coverage of the interval, in (0, 1).
 
     Returns:
