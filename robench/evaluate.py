@@ -1,14 +1,16 @@
-"""The test protocol: a fixed set of test environments drawn from D, the policy (its mean
-action by default, sampled actions as an option) run once per environment, and the 10×10
-heat-map grid over sub-ranges of the parameters.
+"""The test protocol: fixed sets of test environments (the paper's, drawn from D, and any other
+test set the task names, such as ``out-of-range``), the policy (its mean action by default,
+sampled actions as an option) run once per environment, and the 10×10 heat-map grid over
+sub-ranges of the parameters.
 
 Test sets are lists of params (not prebuilt envs); every method and seed of a suite sees the
-same list (a paired comparison), and every metric and any k is computed later from the one
+same lists (a paired comparison), and every metric and any k is computed later from the one
 table of returns that :func:`evaluate` produces.
 """
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 
 import numpy as np
@@ -17,19 +19,47 @@ import pandas as pd
 from robench.params import blocks
 from robench.ppo.policy import Policy
 from robench.ppo.rollout import collect
+from robench.task import IN_RANGE
 
-__all__ = ["evaluate", "evaluate_grid", "grid_params", "test_params", "validation_params"]
+__all__ = [
+    "evaluate",
+    "evaluate_grid",
+    "grid_params",
+    "test_params",
+    "test_set_params",
+    "test_set_seed",
+    "validation_params",
+]
 
 
 def test_params(task, n: int = 100, seed: int = 0) -> list[dict[str, float]]:
     """The fixed test set: ``n`` params drawn from the task's D with ``seed`` (paper: n=100)."""
+    return test_set_params(task, IN_RANGE, n, seed)
+
+
+def test_set_seed(seed: int, name: str) -> np.random.SeedSequence | int:
+    """The seed of test set ``name`` under the evaluation seed ``seed``: ``seed`` itself for
+    ``in-range`` (the draws robench always made), else ``SeedSequence([seed, h])`` with ``h``
+    the first four bytes of the SHA-256 of the name, so each set has its own stream."""
+    if name == IN_RANGE:
+        return seed
+    tag = int.from_bytes(hashlib.sha256(name.encode()).digest()[:4], "big")
+    return np.random.SeedSequence([seed, tag])
+
+
+def test_set_params(task, name: str, n: int = 100, seed: int = 0) -> list[dict[str, float]]:
+    """The fixed test set ``name`` of a task (:meth:`robench.task.Task.test_sets`): ``n``
+    params drawn from its distribution with the stream :func:`test_set_seed` gives."""
     if n < 1:
         raise ValueError(f"test set size must be >= 1, got {n}")
-    return task.space.to_dicts(task.dist.sample(np.random.default_rng(seed), n))
+    dist = task.test_set(name)
+    return dist.box.to_dicts(dist.sample(np.random.default_rng(test_set_seed(seed, name)), n))
 
 
-# Not a pytest test, despite the name.
+# Not pytest tests, despite the names.
 test_params.__test__ = False  # type: ignore[attr-defined]
+test_set_seed.__test__ = False  # type: ignore[attr-defined]
+test_set_params.__test__ = False  # type: ignore[attr-defined]
 
 
 def validation_params(task, n: int = 100, seed: int = 0) -> list[dict[str, float]]:

@@ -28,6 +28,7 @@ __all__ = [
     "Param",
     "TruncatedNormal",
     "Uniform",
+    "UniformBands",
     "blocks",
     "set_division",
 ]
@@ -316,6 +317,110 @@ class TruncatedNormal(Distribution):
         i = self.box.names.index(name)
         p = self.box.params[i]
         return f"N({self.mean[i]:g}, {self.std[i]:.3g}²) on [{p.low:g}, {p.high:g}]"
+
+
+class _BandsMarginal:
+    """Uniform on a union of disjoint intervals: the ``ppf``/``cdf``/``pdf`` of one parameter of
+    :class:`UniformBands` (the three calls :class:`Distribution` makes of a marginal)."""
+
+    def __init__(self, bands: tuple[tuple[float, float], ...]) -> None:
+        self.low = np.array([a for a, _ in bands])
+        self.high = np.array([b for _, b in bands])
+        lengths = self.high - self.low
+        self.total = float(lengths.sum())
+        self.before = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])  # length below each band
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        s = np.clip(np.asarray(u, dtype=float), 0.0, 1.0) * self.total
+        j = np.clip(np.searchsorted(self.before, s, side="right") - 1, 0, len(self.low) - 1)
+        return np.minimum(self.low[j] + (s - self.before[j]), self.high[j])
+
+    def cdf(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)[..., None]
+        covered = np.clip(x - self.low, 0.0, self.high - self.low).sum(axis=-1)
+        return covered / self.total
+
+    def pdf(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)[..., None]
+        inside = ((x >= self.low) & (x <= self.high)).any(axis=-1)
+        return np.where(inside, 1.0 / self.total, 0.0)
+
+
+def _tidy(x: float) -> float:
+    """``x`` rounded to 12 significant digits: a band edge computed from decimal ranges is the
+    decimal a reader expects (0.5 − 0.3 gives 0.2, not 0.19999999999999996)."""
+    return float(f"{x:.12g}")
+
+
+@dataclass(frozen=True, eq=False)
+class UniformBands(Distribution):
+    """Independent per parameter: uniform over the union of a few disjoint intervals (bands),
+    each band weighted by its length (sunblaze's "exclude the inner range" rejection sampler,
+    in closed form). Its ``box`` is the hull of the bands; the gaps between them have no mass.
+
+    Attributes:
+        box: The hull: each parameter spans its lowest band's low to its highest band's high.
+        bands: Per parameter, in box order, its bands ``((low, high), ...)``: ascending, each
+            with low < high, not overlapping, the outermost on the box's bounds.
+    """
+
+    box: Box
+    bands: tuple[tuple[tuple[float, float], ...], ...]
+
+    def __post_init__(self) -> None:
+        bands = tuple(tuple((float(a), float(b)) for a, b in per) for per in self.bands)
+        object.__setattr__(self, "bands", bands)
+        if len(bands) != self.box.dim:
+            raise ValueError(f"need bands for each of {list(self.box.names)}, got {len(bands)}")
+        for p, per in zip(self.box.params, bands):
+            ok = bool(per) and all(a < b for a, b in per)
+            ok = ok and all(b <= a for (_, b), (a, _) in zip(per[:-1], per[1:]))
+            if not ok or per[0][0] != p.low or per[-1][1] != p.high:
+                raise ValueError(
+                    f"{p.name}: bands must be ascending, disjoint intervals from {p.low:g} to "
+                    f"{p.high:g}, got {list(per)}"
+                )
+
+    @classmethod
+    def outside(cls, space: Box) -> UniformBands:
+        """The out-of-range test distribution of ``space``: for each parameter with range
+        [lo, hi] and width w = hi − lo, uniform over [lo − w/2, lo] ∪ [hi, hi + w/2] (two bands
+        of half the range's width just outside it: sunblaze's density [500, 750] ∪ [1250, 1500]
+        around [750, 1250], friction [0.2, 0.5] ∪ [1.1, 1.4] around [0.5, 1.1]). Where lo − w/2
+        would not be positive but lo is (a physical size), the lower band is [lo/2, lo] instead:
+        Reacher's body size [0.008, 0.05] gets [0.004, 0.008] ∪ [0.05, 0.071]. Band edges are
+        rounded to 12 significant digits.
+        """
+        hull, bands = [], []
+        for p in space.params:
+            half = p.width / 2
+            below = p.low - half if p.low - half > 0 or p.low <= 0 else p.low / 2
+            lower, upper = (_tidy(below), p.low), (p.high, _tidy(p.high + half))
+            hull.append(Param(p.name, lower[0], upper[1], p.unit, p.description))
+            bands.append((lower, upper))
+        return cls(Box(tuple(hull)), tuple(bands))
+
+    def _marginals(self) -> list:
+        return [_BandsMarginal(per) for per in self.bands]
+
+    def restrict(self, low: np.ndarray, high: np.ndarray) -> UniformBands:
+        """Conditioned on the sub-box ``[low, high]``: each parameter's bands cut to it.
+
+        Raises:
+            ValueError: a parameter's bands do not meet the sub-box (it has no mass there).
+        """
+        cut = []
+        for p, per, lo, hi in zip(self.box.params, self.bands, low, high):
+            kept = tuple((max(a, lo), min(b, hi)) for a, b in per if min(b, hi) > max(a, lo))
+            if not kept:
+                raise ValueError(f"{p.name}: [{lo:g}, {hi:g}] misses every band of {list(per)}")
+            cut.append(kept)
+        sub = _sub_box(self.box, [c[0][0] for c in cut], [c[-1][1] for c in cut])
+        return UniformBands(sub, tuple(cut))
+
+    def describe(self, name: str) -> str:
+        per = self.bands[self.box.names.index(name)]
+        return "U(" + " ∪ ".join(f"[{a:g}, {b:g}]" for a, b in per) + ")"
 
 
 @dataclass(frozen=True)

@@ -7,9 +7,10 @@ hidden temporary folder that is renamed into place when complete, so no reader e
 half-written trial under its id.
 
 A trial counts as done only when its files are complete and parse (:func:`check_trial`):
-``DONE``, a ``trial.json`` with its spec, an ``eval.csv`` with the expected number of finite
-returns and a non-empty ``curve.csv``. Anything less is *incomplete*: ``run`` trains it again
-and ``report`` leaves it out with a note.
+``DONE``, a ``trial.json`` with its spec, an ``eval.csv`` with finite returns, test_size ×
+episodes rows for each test set the spec lists (an ``eval.csv`` without a ``test_set`` column
+is in-range only), and a non-empty ``curve.csv``. Anything less is *incomplete*: ``run``
+trains it again and ``report`` leaves it out with a note.
 
 ``suite.json``, the manifest, records every trial planned under the suite's name and the
 fingerprint of that plan; a suite whose plan changed under the same name is refused unless the
@@ -30,6 +31,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from robench.task import IN_RANGE
 from robench.trial import write_atomic
 
 __all__ = [
@@ -68,12 +70,38 @@ def read_manifest(suite_dir: Path) -> dict[str, Any] | None:
     return manifest
 
 
-def _expected_eval_rows(info: dict) -> int | None:
+def _expected_eval_rows(info: dict) -> tuple[int | None, list[str]]:
+    """Rows each test set of the spec needs in eval.csv, and the sets (in-range when the spec
+    predates test sets)."""
     ev = info.get("spec", {}).get("evaluation", {})
+    sets = ev.get("test_sets", [IN_RANGE]) if isinstance(ev, dict) else [IN_RANGE]
+    sets = [sets] if isinstance(sets, str) else list(sets) if isinstance(sets, list) else []
     try:
-        return int(ev["test_size"]) * int(ev.get("episodes", 1))
+        return int(ev["test_size"]) * int(ev.get("episodes", 1)), sets
     except (KeyError, TypeError, ValueError):
-        return None
+        return None, sets
+
+
+def _eval_rows_problem(ev: pd.DataFrame, info: dict) -> str:
+    """Why eval.csv does not hold test_size × episodes rows of every test set of the spec (an
+    eval.csv without a ``test_set`` column holds in-range rows only); "" when it does."""
+    per_set, sets = _expected_eval_rows(info)
+    if "test_set" not in ev:
+        if sets != [IN_RANGE]:
+            return f"eval.csv has no test_set column, expected the sets {', '.join(sets)}"
+        counts = {IN_RANGE: len(ev)}
+    else:
+        counts = ev["test_set"].astype(str).value_counts().to_dict()
+    extra = sorted(set(counts) - set(sets))
+    if extra:
+        return f"eval.csv has rows of test sets the spec does not list ({', '.join(extra)})"
+    if per_set is None:
+        return ""
+    for name in sets:
+        if counts.get(name, 0) != per_set:
+            label = "" if len(sets) == 1 else f" of {name}"
+            return f"eval.csv has {counts.get(name, 0)} rows{label}, expected {per_set}"
+    return ""
 
 
 def check_trial(path: Path) -> tuple[str, str]:
@@ -97,9 +125,9 @@ def check_trial(path: Path) -> tuple[str, str]:
     returns = pd.to_numeric(ev["return"], errors="coerce") if "return" in ev else None
     if returns is None or returns.empty or not np.isfinite(returns.to_numpy(float)).all():
         return "incomplete", "eval.csv lacks finite returns"
-    expected = _expected_eval_rows(info)
-    if expected is not None and len(ev) != expected:
-        return "incomplete", f"eval.csv has {len(ev)} rows, expected {expected}"
+    problem = _eval_rows_problem(ev, info)
+    if problem:
+        return "incomplete", problem
     if curve.empty:
         return "incomplete", "curve.csv is empty"
     return "done", ""
@@ -278,13 +306,16 @@ def load_trials(root: str | Path, suite: str | None = None) -> pd.DataFrame:
 
 
 def load_eval(root: str | Path, suite: str | None = None) -> pd.DataFrame:
-    """Every finished trial's eval.csv, one row per test episode, with the trial's columns."""
+    """Every finished trial's eval.csv, one row per test episode, with the trial's columns
+    (``test_set`` is ``in-range`` for an eval.csv written before test sets existed)."""
     trials = load_trials(root, suite)
     if trials.empty:
         return pd.DataFrame()
     frames = []
     for row in trials[trials["status"] == "done"].itertuples():
         df = pd.read_csv(Path(row.path) / "eval.csv")
+        if "test_set" not in df:
+            df.insert(0, "test_set", IN_RANGE)
         for col in ("suite", "trial_id", "method", "task", "seed", "k"):
             df[col] = getattr(row, col)
         frames.append(df)

@@ -489,6 +489,25 @@ def _matches(selector: str | list[str] | None, name: str) -> bool:
     return selector is None or name in _as_list(selector)
 
 
+def _check_test_sets(evaluation: EvalConfig, task_names: list[str]) -> None:
+    """Every listed test set must be one that every task of the suite names."""
+    from robench.api import make_task
+
+    for name_task in task_names:
+        task = make_task(name_task)
+        sets = task.test_sets()
+        for i, name in enumerate(evaluation.test_sets):
+            if name not in sets:
+                raise SuiteError(
+                    f"evaluation.test_sets[{i}]: task {name_task} has no test set {short(name)}"
+                    f"{did_you_mean(name, sets)}"
+                )
+            try:
+                task.test_set(name)
+            except ValueError as exc:
+                raise SuiteError(f"evaluation.test_sets[{i}]: {exc}") from None
+
+
 def build_suite(data: dict[str, Any], path: Path | None = None) -> Suite:
     """Validate a suite given as a dict (the parsed YAML) and expand it into trials."""
     from robench.registry import methods as method_registry
@@ -535,6 +554,7 @@ def build_suite(data: dict[str, Any], path: Path | None = None) -> Suite:
         raise SuiteError(f"evaluation: unknown key {bad!r}{did_you_mean(bad, names)}") from None
     except ValueError as exc:
         raise SuiteError(str(exc)) from None
+    _check_test_sets(evaluation, model.tasks)
     for i, ov in enumerate(model.overrides):
         for m in _as_list(ov.method):
             if m not in model.methods:

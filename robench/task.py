@@ -5,6 +5,11 @@ it (what DR-U, EPOpt and MRPO train on, paper Table 4) and ``dist``, the environ
 distribution D (paper Table 1) that the test set is drawn from and that DR-G, DB-UOR and DF-UOR
 train on. ``make_env(params)`` builds a Gymnasium env; the parameters of an episode are set at
 ``reset(options={"params": {...}})`` and reported in ``info["params"]``.
+
+A task also names its **test sets** (:meth:`Task.test_sets`), the distributions a suite's
+``evaluation.test_sets`` picks from: ``in-range`` is D itself (the paper's test set) and
+``out-of-range`` is uniform on two bands just outside each parameter's range
+(:meth:`robench.params.UniformBands.outside`). A task may add its own.
 """
 
 from __future__ import annotations
@@ -13,13 +18,19 @@ import math
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from robench.params import Box, Distribution, DriftingStream
-from robench.registry import did_you_mean
+from robench._typing import short
+from robench.params import Box, Distribution, DriftingStream, UniformBands
+from robench.registry import UnknownNameError, did_you_mean
 
 if TYPE_CHECKING:
     import gymnasium
 
-__all__ = ["Task"]
+__all__ = ["IN_RANGE", "OUT_OF_RANGE", "Task"]
+
+IN_RANGE = "in-range"
+"""The paper's test set: drawn from the task's D (``task.dist``)."""
+OUT_OF_RANGE = "out-of-range"
+"""Each parameter uniform on two bands just outside its range (sunblaze's convention)."""
 
 
 class Task:
@@ -95,6 +106,36 @@ class Task:
                 raise ValueError(f"{self.name}: {key} must be finite and > 0, got {value!r}")
             out[key] = v
         return out
+
+    def test_sets(self) -> dict[str, Distribution]:
+        """The task's named test distributions, in the order ``robench list`` shows them.
+
+        The base gives ``in-range``, D itself (``task.dist``: the paper's test set, whatever a
+        subclass or a plugin sets ``dist`` to), and ``out-of-range``,
+        :meth:`UniformBands.outside` of the space. A subclass may add sets of its own (extend
+        ``super().test_sets()``) or replace ``out-of-range``; ``in-range`` must stay D. Each
+        distribution names exactly the space's parameters; its support may leave the box.
+        """
+        return {IN_RANGE: self.dist, OUT_OF_RANGE: UniformBands.outside(self.space)}
+
+    def test_set(self, name: str) -> Distribution:
+        """The test distribution called ``name``.
+
+        Raises:
+            UnknownNameError: the task has no such set (the message names the close ones).
+        """
+        sets = self.test_sets()
+        if name not in sets:
+            raise UnknownNameError(
+                f"task {self.name!r} has no test set {short(name)}{did_you_mean(name, sets)}"
+            )
+        dist = sets[name]
+        if dist.box.names != self.space.names:
+            raise ValueError(
+                f"task {self.name!r}: test set {name!r} is over {list(dist.box.names)}, not the "
+                f"task's parameters {list(self.space.names)}"
+            )
+        return dist
 
     def stream(self, correlation: float) -> DriftingStream:
         """The environment's own stream of parameters: consecutive draws from D that drift

@@ -155,7 +155,9 @@ def check_task(task: Any, steps: int = 40) -> None:
     - each parameter has a measurable effect: moving it from its low to its high value (the
       others at the centre) changes the trajectory of a fixed seed and action sequence, or,
       for a parameter a short rollout does not reach (friction before anything slides), the
-      physical constants of the MuJoCo model.
+      physical constants of the MuJoCo model;
+    - its test sets (:meth:`robench.task.Task.test_sets`): ``in-range`` is D, every set is over
+      exactly the task's parameters, and a draw from each resets like any params.
     """
     import gymnasium as gym
     from gymnasium.utils.env_checker import check_env
@@ -182,6 +184,7 @@ def check_task(task: Any, steps: int = 40) -> None:
                 f"{task.name}: with no params the env must be the plain {plain_id}",
             )
         check_env(env, skip_render_check=True)
+        _check_test_sets(task, env)
         centre = task.space.center()
         for param in task.space.params:
             lo_params, hi_params = (
@@ -205,3 +208,26 @@ def check_task(task: Any, steps: int = 40) -> None:
             )
     finally:
         env.close()
+
+
+def _check_test_sets(task, env) -> None:
+    from robench.task import IN_RANGE
+
+    sets = task.test_sets()
+    _require(
+        sets.get(IN_RANGE) is task.dist,
+        f"{task.name}: test set {IN_RANGE!r} must be the task's D (task.dist)",
+    )
+    for name, dist in sets.items():
+        _require(
+            tuple(dist.box.names) == tuple(task.space.names),
+            f"{task.name}: test set {name!r} must be over exactly {list(task.space.names)}",
+        )
+        (p,) = dist.box.to_dicts(dist.sample(np.random.default_rng(0), 1))
+        _, info = env.reset(seed=0, options={"params": p})
+        got = info.get("params") if isinstance(info, dict) else None
+        _require(
+            isinstance(got, Mapping)
+            and all(math.isclose(got.get(k, math.nan), v, rel_tol=1e-9) for k, v in p.items()),
+            f"{task.name}: a draw {p} of test set {name!r} must reset and be reported",
+        )

@@ -25,11 +25,15 @@ import pandas as pd
 
 from robench import metrics
 from robench.budget import Budget
+from robench.task import IN_RANGE
 
 __all__ = ["EvalConfig", "TrialResult", "TrialSpec", "provenance", "run_trial", "write_atomic"]
 
 # The metrics every trial.json summarises (the paper's tables), from eval.csv.
 SUMMARY_KS = (0, 1, 21)
+
+DEFAULT_TEST_SETS = (IN_RANGE,)
+"""What a trial is evaluated on unless its suite says otherwise: the paper's test set."""
 
 
 @dataclass
@@ -37,11 +41,12 @@ class EvalConfig:
     """The test protocol of a trial."""
 
     test_size: int = 100
-    """Number of test environments drawn from D (paper: 100)."""
+    """Number of test environments drawn for each test set (paper: 100, from D)."""
     episodes: int = 1
     """Episodes per test environment."""
     seed: int = 0
-    """Seed of the test set (shared by every trial, so comparisons are paired)."""
+    """Seed of the test sets (shared by every trial, so comparisons are paired); each set
+    draws from its own stream of it (:func:`robench.evaluate.test_set_seed`)."""
     grid_cells: int = 10
     """Heat-map sub-ranges per parameter (paper: 10×10); 0 disables the grid."""
     grid_per_cell: int = 2
@@ -52,15 +57,30 @@ class EvalConfig:
     """Run the policy's mean action (the usual protocol of SB3 and rl-zoo); False samples
     actions from the policy, as the UOR authors' public test script does (the action noise
     is seeded by ``seed``)."""
+    test_sets: tuple[str, ...] = DEFAULT_TEST_SETS
+    """Names of the test sets every trial is evaluated on, each ``test_size`` environments
+    (:meth:`robench.task.Task.test_sets`: ``in-range``, the paper's, drawn from D;
+    ``out-of-range``, bands just outside each parameter's range; a task may add its own)."""
 
     def __post_init__(self) -> None:
-        from robench._typing import coerce
+        from robench._typing import coerce, short
 
         for f in dataclasses.fields(self):
             try:
                 setattr(self, f.name, coerce(f.name, str(f.type), getattr(self, f.name)))
             except ValueError as exc:
                 raise ValueError(f"evaluation.{exc}") from None
+        sets = self.test_sets
+        if isinstance(sets, str):
+            sets = [sets]  # a single name is a list of one
+        if not (isinstance(sets, (list, tuple)) and sets and all(isinstance(n, str) for n in sets)):
+            raise ValueError(
+                "evaluation.test_sets: must be a list of test set names like "
+                f"[in-range, out-of-range], got {short(self.test_sets)}"
+            )
+        if len(set(sets)) != len(sets):
+            raise ValueError(f"evaluation.test_sets: a set is listed twice: {short(list(sets))}")
+        self.test_sets = tuple(sets)
         if not 0 <= self.seed < 2**32 or not 0 <= self.grid_seed < 2**32:
             raise ValueError("evaluation: seed and grid_seed must be in [0, 2**32)")
         if self.test_size > 100_000 or self.episodes > 1_000 or self.grid_cells > 100:
@@ -71,6 +91,25 @@ class EvalConfig:
             raise ValueError("evaluation: test_size and episodes must be >= 1")
         if self.grid_cells < 0 or self.grid_per_cell < 1:
             raise ValueError("evaluation: grid_cells must be >= 0 and grid_per_cell >= 1")
+
+    def resolve(self) -> dict[str, Any]:
+        """The fields as they enter the trial id: ``test_sets`` only when it is not the
+        default, so that every trial id from before test sets existed stays the same."""
+        out = dataclasses.asdict(self)
+        if tuple(out["test_sets"]) == DEFAULT_TEST_SETS:
+            del out["test_sets"]
+        else:
+            out["test_sets"] = list(out["test_sets"])
+        return out
+
+    def check_task(self, task) -> None:
+        """Every test set must be one the task names.
+
+        Raises:
+            UnknownNameError: a set the task lacks, naming the close ones.
+        """
+        for name in self.test_sets:
+            task.test_set(name)
 
 
 @dataclass
@@ -114,6 +153,7 @@ class TrialSpec:
         ensure_loaded(self.plugins)
         task = make_task(self.task)
         method = make_method(self.method, self.method_config)
+        self.evaluation.check_task(task)
         resolved = {
             "method": self.method,
             "method_config": dataclasses.asdict(method.config),
@@ -121,7 +161,7 @@ class TrialSpec:
             "seed": int(self.seed),
             "budget": self.budget.to_dict(),
             "ppo": PPOConfig.from_dict(dict(self.ppo)).to_dict(),
-            "evaluation": dataclasses.asdict(self.evaluation),
+            "evaluation": self.evaluation.resolve(),
             "report_k": float(self.report_k),
         }
         if self.plugins:  # a changed plugin is a new trial
@@ -242,7 +282,10 @@ def run_trial(
     checkpoint_every_s: float = 300.0,
     resume: bytes | None = None,
 ) -> TrialResult:
-    """Train, evaluate on the test set and on the heat-map grid, and collect provenance.
+    """Train, evaluate on every test set and on the heat-map grid, and collect provenance.
+
+    ``eval.csv`` gets one row per test episode with its ``test_set``; ``trial.json`` a summary
+    per set (``test_sets``) and, as before, the in-range one as ``test``.
 
     Args:
         spec: The trial.
@@ -257,7 +300,7 @@ def run_trial(
         The :class:`TrialResult`; nothing is written (see :func:`write_trial`).
     """
     from robench.api import make_task
-    from robench.evaluate import evaluate, evaluate_grid, test_params
+    from robench.evaluate import evaluate, evaluate_grid, test_set_params
     from robench.method import make_method
     from robench.ppo import checkpoint as ckpt
     from robench.ppo.config import PPOConfig
@@ -290,16 +333,21 @@ def run_trial(
         )
         train_s = time.perf_counter() - t0
         ev = spec.evaluation
-        test = test_params(task, ev.test_size, ev.seed)
-        eval_df = evaluate(
-            result.policy,
-            task,
-            test,
-            ev.episodes,
-            ev.seed,
-            config.num_envs,
-            deterministic=ev.deterministic,
-        )
+        frames = []
+        for name in ev.test_sets:
+            # every set's episodes start from the same seeded states: only the params differ
+            frame = evaluate(
+                result.policy,
+                task,
+                test_set_params(task, name, ev.test_size, ev.seed),
+                ev.episodes,
+                ev.seed,
+                config.num_envs,
+                deterministic=ev.deterministic,
+            )
+            frame.insert(0, "test_set", name)
+            frames.append(frame)
+        eval_df = pd.concat(frames, ignore_index=True)
         grid_df = None
         if ev.grid_cells > 0:
             grid_df = evaluate_grid(
@@ -322,10 +370,15 @@ def run_trial(
         "iterations": len(result.curve),
         "train_seconds": train_s,
         "eval_seconds": eval_s,
-        "test": summarize(eval_df["return"].to_numpy()),
+        "test_sets": {
+            name: summarize(eval_df.loc[eval_df["test_set"] == name, "return"].to_numpy())
+            for name in ev.test_sets
+        },
         "code_version": code_version(),
         "provenance": provenance(),
     }
+    if IN_RANGE in info["test_sets"]:  # what "test" has always meant: the paper's test set
+        info["test"] = info["test_sets"][IN_RANGE]
     return TrialResult(spec, info["trial_id"], result.curve, eval_df, grid_df, result.policy, info)
 
 
