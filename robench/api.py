@@ -28,7 +28,7 @@ def list_tasks() -> list[Task]:
 
 def catalogue() -> dict:
     """Every registered task and method as plain data (what ``robench list`` shows, and its
-    ``--format json``)."""
+    ``--format json``), each task with its test sets (name → parameter → distribution)."""
     import dataclasses
 
     from robench.registry import methods
@@ -54,6 +54,10 @@ def catalogue() -> dict:
                     }
                     for p in task.space.params
                 ],
+                "test_sets": {
+                    name: {p: dist.describe(p) for p in dist.box.names}
+                    for name, dist in task.test_sets().items()
+                },
             }
         )
     out_methods = []

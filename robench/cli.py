@@ -86,13 +86,18 @@ def list_command(
         return
     if "tasks" in cat:
         table = Table(
-            title="Tasks (uniform: U\\[range], what DR-U, EPOpt and MRPO train on; D: the test "
-            "set's distribution, what DR-G and UOR train on)",
+            title="Tasks (uniform: U\\[range], what DR-U, EPOpt and MRPO train on; D: the "
+            "in-range test set's distribution, what DR-G and UOR train on; then the task's other "
+            "test sets)",
             box=box.SIMPLE_HEAD,
             pad_edge=False,
         )
-        for col in ("task", "parameter", "range", "D"):
-            table.add_column(col, no_wrap=col != "D")
+        # D is the in-range test set; every other test set a task names gets a column
+        others = list(
+            dict.fromkeys(n for t in cat["tasks"] for n in t["test_sets"] if n != "in-range")
+        )
+        for col in ("task", "parameter", "range", "D", *others):
+            table.add_column(col, no_wrap=col in ("task", "parameter", "range"))
         for task in cat["tasks"]:
             for i, p in enumerate(task["parameters"]):
                 table.add_row(
@@ -100,6 +105,7 @@ def list_command(
                     escape(p["label"]),
                     escape(f"[{p['low']:g}, {p['high']:g}]"),
                     escape(p["dist"]),
+                    *(escape(task["test_sets"].get(n, {}).get(p["name"], "")) for n in others),
                 )
         console.print(table)
         for task in cat["tasks"]:
@@ -138,7 +144,13 @@ def train_command(
     k: float | None = typer.Option(
         None, "--k", help="Preference degree k of a UOR method (E_k: worst of k+1 envs)."
     ),
-    test_size: int = typer.Option(100, help="Test environments drawn from D."),
+    test_size: int = typer.Option(100, help="Test environments per test set."),
+    test_sets: str = typer.Option(
+        "in-range",
+        "--test-sets",
+        help="Test sets to evaluate on, separated by commas: in-range (drawn from D, the "
+        "paper's), out-of-range (bands just outside the ranges).",
+    ),
     grid_cells: int = typer.Option(10, help="Heat-map cells per parameter (0: no grid)."),
     grid_per_cell: int = typer.Option(2, help="Test environments per heat-map cell."),
 ) -> None:
@@ -155,7 +167,10 @@ def train_command(
         method_config["k"] = k
     try:
         evaluation = EvalConfig(
-            test_size=test_size, grid_cells=grid_cells, grid_per_cell=grid_per_cell
+            test_size=test_size,
+            grid_cells=grid_cells,
+            grid_per_cell=grid_per_cell,
+            test_sets=tuple(n.strip() for n in test_sets.split(",")),
         )
         spec = TrialSpec(
             method, task, seed, steps, method_config=method_config, evaluation=evaluation
@@ -169,11 +184,14 @@ def train_command(
         result = run_trial(spec, callback=progress.update)
         progress.evaluating()
     write_trial(result, out)
-    summary = result.info["test"]
     console.print(
         f"[bold]{result.trial_id}[/]  {result.info['env_steps']} env steps in "
-        f"{result.info['train_seconds']:.0f} s; test: "
-        + "  ".join(f"{name} {value:.1f}" for name, value in summary.items())
+        f"{result.info['train_seconds']:.0f} s; "
+        + "; ".join(
+            ("test: " if name == "in-range" else f"test {name}: ")
+            + "  ".join(f"{metric} {value:.1f}" for metric, value in summary.items())
+            for name, summary in result.info["test_sets"].items()
+        )
     )
     console.print(f"wrote {out}/ (trial.json, curve.csv, eval.csv, grid.csv, policy.npz)")
 
@@ -247,6 +265,8 @@ def check_command(
     iteration and the PPO updates each method gets within its budget, what each method does
     with them (warm-up, κ schedule, blocks, clusters), and warnings where methods are not
     compared on equal terms. Writes nothing; exit code 0 even with warnings."""
+    from rich.markup import escape
+
     from robench.iterations import fairness_warnings, iteration_rows
 
     s = _load(suite, only)
@@ -278,8 +298,32 @@ def check_command(
     else:
         line += f" (≈ {steps:,} env steps and {episodes:,} episodes at full length)"
     console.print(line)
+    for text in _test_sets_lines(s):
+        console.print(escape(text), highlight=False)
     for w in fairness_warnings(rows):
         err_console.print(f"[yellow]warning:[/] {w}", highlight=False)
+
+
+def _test_sets_lines(suite) -> list[str]:
+    """What every trial of the suite is evaluated on, tasks with the same bands together."""
+    from robench.iterations import test_set_rows
+
+    rows = test_set_rows(suite)
+    if not rows:
+        return []
+    r0 = rows[0]
+    lines = [
+        f"test sets: {len(rows)}, each {r0.environments} environments × {r0.episodes} "
+        f"episode(s) ({len(rows) * r0.environments * r0.episodes:,} test episodes per trial; "
+        "the same environments for every trial)"
+    ]
+    for r in rows:
+        by_text: dict[str, list[str]] = {}
+        for task, text in r.distributions.items():
+            by_text.setdefault(text, []).append(task)
+        where = "; ".join(f"{', '.join(tasks)}: {text}" for text, tasks in by_text.items())
+        lines.append(f"  {r.name}: {where}")
+    return lines
 
 
 def _compact(n: int) -> str:
@@ -429,9 +473,15 @@ def report_command(
     k: str | None = typer.Option(None, "--k", help="Extra E_k tables, e.g. --k 2,5."),
     paper: bool = typer.Option(False, "--paper", help="Show the published values and Kendall τ."),
     seed: int = typer.Option(0, help="Seed of the bootstrap."),
+    test_set: str | None = typer.Option(
+        None,
+        "--test-set",
+        help="Report one test set (in-range, out-of-range, …); default: every set the trials "
+        "were evaluated on, one after another.",
+    ),
 ) -> None:
     """The paper's tables (E0, E1, E21, worst-10%; mean ± std over seeds) with IQM, bootstrap
-    CIs and P(improvement over DR-G), and its figures with --out."""
+    CIs and P(improvement over DR-G), and its figures with --out; each per test set."""
     from robench.report import ReportError, build_report
     from robench.report_render import (
         render_latex,
@@ -448,7 +498,7 @@ def report_command(
     if any(x < 0 for x in ks):
         _fail(f"--k: k must be >= 0, got {k}")
     try:
-        report = build_report(results, suite, ks, seed=seed)
+        report = build_report(results, suite, ks, seed=seed, test_set=test_set)
     except ReportError as exc:
         _fail(str(exc), code=exc.code)
     if fmt is ReportFormat.rich:

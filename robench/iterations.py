@@ -18,7 +18,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["MIN_UPDATES", "IterationRow", "fairness_warnings", "iteration_row", "iteration_rows"]
+__all__ = [
+    "MIN_UPDATES",
+    "IterationRow",
+    "TestSetRow",
+    "fairness_warnings",
+    "iteration_row",
+    "iteration_rows",
+    "test_set_rows",
+]
 
 MIN_UPDATES = 50
 """Fewer PPO updates than this in a run is warned about."""
@@ -131,3 +139,39 @@ def fairness_warnings(rows: list[IterationRow]) -> list[str]:
                 f"limit ({listed}); raise the budget or plan fewer episodes per iteration."
             )
     return out
+
+
+@dataclass
+class TestSetRow:
+    """One test set of a suite: what every trial is evaluated on after training."""
+
+    __test__ = False  # not a pytest class, despite the name
+
+    name: str
+    environments: int
+    """Test environments drawn (the suite's ``evaluation.test_size``)."""
+    episodes: int
+    """Episodes per environment."""
+    distributions: dict[str, str]
+    """Per task of the suite, the set's distribution of each parameter, in words."""
+
+
+def test_set_rows(suite) -> list[TestSetRow]:
+    """The test sets of a suite (its ``evaluation.test_sets``, the same for every trial)."""
+    from robench.api import make_task
+
+    if not suite.trials:
+        return []
+    ev = suite.trials[0].evaluation
+    tasks = [make_task(t) for t in dict.fromkeys(t.task for t in suite.trials)]
+    rows = []
+    for name in ev.test_sets:
+        described = {}
+        for task in tasks:
+            dist = task.test_set(name)
+            described[task.name] = ", ".join(f"{n} {dist.describe(n)}" for n in dist.box.names)
+        rows.append(TestSetRow(name, ev.test_size, ev.episodes, described))
+    return rows
+
+
+test_set_rows.__test__ = False  # type: ignore[attr-defined]

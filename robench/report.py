@@ -7,11 +7,16 @@ trained at k = 21; a baseline, trained once, is scored on every metric. Extra me
 k (the tidy table's ``train_k`` says which). Every value is recomputed from the trials'
 ``eval.csv``, so any k costs nothing. Failed or missing trials are counted, never averaged.
 
+**Test sets.** Every table and statistic exists per test set (``test_set`` in each frame):
+``in-range``, the paper's, and any other set the trials were evaluated on (``out-of-range``,
+…); an ``eval.csv`` written before test sets existed is in-range only.
+
 Rendering lives in :mod:`robench.report_render`; figures in :mod:`robench.plots`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
@@ -22,6 +27,7 @@ import pandas as pd
 from robench import metrics
 from robench.registry import did_you_mean
 from robench.store import load_trials
+from robench.task import IN_RANGE, OUT_OF_RANGE
 
 __all__ = [
     "METHOD_LABELS",
@@ -29,6 +35,7 @@ __all__ = [
     "ReportError",
     "build_report",
     "paper_tables",
+    "test_set_view",
     "trial_scores",
 ]
 
@@ -59,6 +66,7 @@ PAPER_METRICS: dict[str, tuple[float | None, float]] = {
     "worst10": (None, 21.0),
 }
 BASELINE = "dr-g"  # probability of improvement is reported against DR-G
+TEST_SET_ORDER = [IN_RANGE, OUT_OF_RANGE]  # then any other set, by name
 
 
 class ReportError(ValueError):
@@ -175,10 +183,10 @@ def trial_scores(
     trials of different suites are never pooled.
 
     Returns:
-        ``(scores, planned, notes)``: ``scores`` has one row per (trial, metric) with columns
-        ``suite, trial_id, method, task, seed, train_k, metric, value``; ``planned`` one row per
-        planned trial with its ``status`` (done, failed, incomplete, missing); ``notes`` what
-        was left out and why.
+        ``(scores, planned, notes)``: ``scores`` has one row per (trial, test set, metric) with
+        columns ``suite, trial_id, method, task, seed, train_k, test_set, metric, value``;
+        ``planned`` one row per planned trial with its ``status`` (done, failed, incomplete,
+        missing); ``notes`` what was left out and why.
     """
     root = Path(root)
     if not root.exists():
@@ -215,21 +223,30 @@ def trial_scores(
     specs = _metric_specs(ks)
     rows = []
     for r in done.itertuples():
-        returns = pd.read_csv(Path(r.path) / "eval.csv")["return"].to_numpy()
-        for metric, (k, _) in specs.items():
-            rows.append(
-                {
-                    "suite": r.suite,
-                    "trial_id": r.trial_id,
-                    "method": r.method,
-                    "task": r.task,
-                    "seed": r.seed,
-                    "train_k": r.train_k,
-                    "metric": metric,
-                    "value": _metric_value(returns, k),
-                }
-            )
+        for test_set, returns in _returns_by_test_set(Path(r.path) / "eval.csv").items():
+            for metric, (k, _) in specs.items():
+                rows.append(
+                    {
+                        "suite": r.suite,
+                        "trial_id": r.trial_id,
+                        "method": r.method,
+                        "task": r.task,
+                        "seed": r.seed,
+                        "train_k": r.train_k,
+                        "test_set": test_set,
+                        "metric": metric,
+                        "value": _metric_value(returns, k),
+                    }
+                )
     return pd.DataFrame(rows), planned, notes
+
+
+def _returns_by_test_set(path: Path) -> dict[str, np.ndarray]:
+    """A trial's test returns per test set (an eval.csv without ``test_set``: in-range)."""
+    ev = pd.read_csv(path)
+    if "test_set" not in ev:
+        return {IN_RANGE: ev["return"].to_numpy()}
+    return {str(name): g["return"].to_numpy() for name, g in ev.groupby("test_set", sort=False)}
 
 
 def _select_k(available: list[float], wanted: float) -> float:
@@ -238,8 +255,9 @@ def _select_k(available: list[float], wanted: float) -> float:
 
 @dataclass
 class Report:
-    """Tidy results: ``table`` (task, method, train_k, metric, mean, std, n, planned, failed)
-    and ``stats`` (task, method, metric, iqm, ci_low, ci_high, p_improve)."""
+    """Tidy results: ``table`` (task, method, train_k, metric, mean, std, n, planned, failed,
+    test_set) and ``stats`` (task, method, metric, iqm, ci_low, ci_high, p_improve, test_set).
+    ``test_sets`` lists the sets reported, the paper's (``in-range``) first."""
 
     table: pd.DataFrame
     stats: pd.DataFrame
@@ -249,17 +267,36 @@ class Report:
     tasks: list[str]
     methods: list[str]
     notes: list[str] = field(default_factory=list)
+    test_sets: list[str] = field(default_factory=lambda: [IN_RANGE])
 
-    def cell(self, metric: str, method: str, task: str) -> pd.Series | None:
-        t = self.table
+    def _in(self, frame: pd.DataFrame, test_set: str | None) -> pd.DataFrame:
+        name = self.test_sets[0] if test_set is None else test_set
+        return frame[frame["test_set"] == name] if "test_set" in frame else frame
+
+    def cell(
+        self, metric: str, method: str, task: str, test_set: str | None = None
+    ) -> pd.Series | None:
+        """One table cell's row; ``test_set`` None: the report's first set."""
+        t = self._in(self.table, test_set)
         hit = t[(t.metric == metric) & (t.method == method) & (t.task == task)]
         return None if hit.empty else hit.iloc[0]
 
-    def best(self, metric: str, task: str) -> str | None:
-        """The method with the highest mean in a column."""
-        t = self.table[(self.table.metric == metric) & (self.table.task == task)]
+    def best(self, metric: str, task: str, test_set: str | None = None) -> str | None:
+        """The method with the highest mean in a column (of the first test set by default)."""
+        t = self._in(self.table, test_set)
+        t = t[(t.metric == metric) & (t.task == task)]
         t = t[t["n"] > 0]
         return None if t.empty else str(t.loc[t["mean"].idxmax(), "method"])
+
+    def for_test_set(self, name: str) -> Report:
+        """The same report restricted to one test set (what a renderer prints per set)."""
+        return dataclasses.replace(
+            self,
+            table=self._in(self.table, name),
+            stats=self._in(self.stats, name),
+            scores=self._in(self.scores, name),
+            test_sets=[name],
+        )
 
 
 def _ordered(values, order) -> list[str]:
@@ -273,6 +310,7 @@ def build_report(
     ks: tuple[float, ...] = (),
     seed: int = 0,
     n_resamples: int = 2000,
+    test_set: str | None = None,
 ) -> Report:
     """Tables and statistics of a store (see the module docstring for the matching rule).
 
@@ -280,15 +318,74 @@ def build_report(
         root: The results folder.
         suite: Restrict to one suite.
         ks: Extra E_k metrics to report.
-        seed: Seed of the bootstrap (reproducible CIs).
+        seed: Seed of the bootstrap (reproducible CIs; each test set's bootstrap starts from
+            it, so a set's statistics do not depend on which other sets are reported).
         n_resamples: Bootstrap replicates.
+        test_set: Report this test set only; None: every set the finished trials have.
+
+    Raises:
+        ReportError: nothing to report, or no trial has ``test_set`` (code 2).
     """
     scores, planned, notes = trial_scores(root, suite, ks)
+    test_sets = _ordered(scores["test_set"], TEST_SET_ORDER)
+    if test_set is not None:
+        if test_set not in test_sets:
+            raise ReportError(
+                f"no finished trial was evaluated on test set {test_set!r}"
+                f"{did_you_mean(test_set, test_sets)}",
+                code=2,
+            )
+        test_sets = [test_set]
+        scores = scores[scores["test_set"] == test_set]
     specs = _metric_specs(ks)
     rows, stat_rows = [], []
-    rng = np.random.default_rng(seed)
     tasks = _ordered(planned["task"], TASK_ORDER)
     method_names = _ordered(planned["method"], METHOD_ORDER)
+    for name in test_sets:
+        rng = np.random.default_rng(seed)
+        set_rows, set_stats = _tables(
+            scores[scores["test_set"] == name],
+            planned,
+            specs,
+            tasks,
+            method_names,
+            rng,
+            n_resamples,
+        )
+        rows += [{**r, "test_set": name} for r in set_rows]
+        stat_rows += [{**r, "test_set": name} for r in set_stats]
+    table = pd.DataFrame(rows)
+    failed = int((planned["status"] == "failed").sum())
+    missing = int(planned["status"].isin(["missing", "incomplete"]).sum())
+    if failed or missing:
+        notes.append(
+            f"{failed} failed and {missing} missing or incomplete trial(s) of "
+            f"{len(planned)} planned are left out of every mean (n shows what counts)."
+        )
+    return Report(
+        table,
+        pd.DataFrame(stat_rows),
+        scores,
+        planned,
+        list(specs),
+        tasks,
+        method_names,
+        notes,
+        test_sets,
+    )
+
+
+def _tables(
+    scores: pd.DataFrame,
+    planned: pd.DataFrame,
+    specs: dict[str, tuple[float | None, float]],
+    tasks: list[str],
+    method_names: list[str],
+    rng: np.random.Generator,
+    n_resamples: int,
+) -> tuple[list[dict], list[dict]]:
+    """The table rows and statistics rows of one test set's scores."""
+    rows, stat_rows = [], []
     for metric, (_, train_k) in specs.items():
         for task in tasks:
             per_method: dict[str, np.ndarray] = {}
@@ -343,17 +440,33 @@ def build_report(
                         "p_improve": p,
                     }
                 )
-    table = pd.DataFrame(rows)
-    failed = int((planned["status"] == "failed").sum())
-    missing = int(planned["status"].isin(["missing", "incomplete"]).sum())
-    if failed or missing:
-        notes.append(
-            f"{failed} failed and {missing} missing or incomplete trial(s) of "
-            f"{len(planned)} planned are left out of every mean (n shows what counts)."
-        )
-    return Report(
-        table, pd.DataFrame(stat_rows), scores, planned, list(specs), tasks, method_names, notes
-    )
+    return rows, stat_rows
+
+
+def test_set_view(report: Report, name: str, folder: str | Path) -> Report:
+    """``report`` with each finished trial's folder replaced, where its eval.csv holds other
+    test sets too, by one under ``folder`` whose eval.csv holds only set ``name``: what a
+    figure that reads eval.csv itself (:func:`robench.plots.plot_art`) draws one set from."""
+    folder = Path(folder)
+    planned = report.planned.copy()
+    for i, r in planned.iterrows():
+        path = Path(r["path"])
+        if r["status"] != "done" or not (path / "eval.csv").exists():
+            continue
+        ev = pd.read_csv(path / "eval.csv")
+        if "test_set" not in ev and name == IN_RANGE:
+            continue
+        kept = ev[ev["test_set"] == name] if "test_set" in ev else ev.iloc[0:0]
+        if len(kept) == len(ev):
+            continue
+        if kept.empty:  # not evaluated on this set: nothing to draw
+            planned.at[i, "status"] = "missing"
+            continue
+        view = folder / name / str(r["trial_id"])
+        view.mkdir(parents=True, exist_ok=True)
+        kept.to_csv(view / "eval.csv", index=False)
+        planned.at[i, "path"] = str(view)
+    return dataclasses.replace(report.for_test_set(name), planned=planned)
 
 
 def paper_tables() -> pd.DataFrame:

@@ -1,4 +1,9 @@
-"""Rendering a :class:`~robench.report.Report`: rich tables, Markdown, LaTeX and tidy CSV."""
+"""Rendering a :class:`~robench.report.Report`: rich tables, Markdown, LaTeX and tidy CSV.
+
+A report of several test sets prints every table once per set, one set after another under a
+heading; a report of the paper's test set alone (``in-range``) prints as it always has. The
+published values (``--paper``) are the paper's in-range numbers and appear with that set only.
+"""
 
 from __future__ import annotations
 
@@ -13,14 +18,27 @@ from robench.report import (
     paper_tables,
     rank_agreement,
 )
+from robench.task import IN_RANGE, OUT_OF_RANGE
 
-__all__ = ["METRIC_TITLES", "cell_text", "render_latex", "render_markdown", "render_rich"]
+__all__ = [
+    "METRIC_TITLES",
+    "TEST_SET_TITLES",
+    "cell_text",
+    "render_latex",
+    "render_markdown",
+    "render_rich",
+]
 
 METRIC_TITLES = {
     "E0": "E_0: average return (UOR methods trained at k = 0; paper Table 3)",
     "E1": "E_1: expected worse of two environments (UOR at k = 1; paper Table 2)",
     "E21": "E_21: expected worst of 22 environments (UOR at k = 21)",
     "worst10": "Worst 10% of test returns (UOR at k = 21; paper Table 4)",
+}
+TEST_SET_TITLES = {
+    IN_RANGE: "test set in-range: drawn from D, the paper's test set",
+    OUT_OF_RANGE: "test set out-of-range: each parameter uniform on two bands just outside "
+    "its training range",
 }
 PAPER_NOTE = (
     "Published values are from Roboschool v0 (Bullet physics); robench runs Gymnasium MuJoCo v5, "
@@ -119,8 +137,28 @@ def _stats_rows(report: Report, metric: str) -> tuple[list[str], list[list[str]]
     return header, body
 
 
+def _set_title(name: str) -> str:
+    return TEST_SET_TITLES.get(name, f"test set {name}")
+
+
+def _per_set(report: Report):
+    """``(name, the report of that set alone)`` per test set, and whether to head each."""
+    headed = report.test_sets != [IN_RANGE]
+    return [(name, report.for_test_set(name)) for name in report.test_sets], headed
+
+
 def render_rich(report: Report, console, with_paper: bool = False) -> None:
-    """Print every table (and its statistics) to a rich Console."""
+    """Print every table (and its statistics) to a rich Console, per test set."""
+    sets, headed = _per_set(report)
+    for name, sub in sets:
+        if headed:
+            console.rule(f"[bold]{_set_title(name)}[/]")
+        _render_rich_one(sub, console, with_paper and name == IN_RANGE)
+    for note in report.notes + ([PAPER_NOTE] if with_paper else []):
+        console.print(f"[yellow]note:[/] {note}")
+
+
+def _render_rich_one(report: Report, console, with_paper: bool) -> None:
     from rich.table import Table
 
     for metric in report.metrics:
@@ -141,8 +179,6 @@ def render_rich(report: Report, console, with_paper: bool = False) -> None:
     for row in body:
         table.add_row(*row)
     console.print(table)
-    for note in report.notes + ([PAPER_NOTE] if with_paper else []):
-        console.print(f"[yellow]note:[/] {note}")
 
 
 def _md_table(header: list[str], body: list[list[str]]) -> str:
@@ -152,7 +188,21 @@ def _md_table(header: list[str], body: list[list[str]]) -> str:
 
 
 def tables_markdown(report: Report, with_paper: bool = False, level: str = "##") -> str:
-    """The metric tables and their statistics as Markdown (what docs/REPRODUCTION.md embeds)."""
+    """The metric tables and their statistics as Markdown (what docs/REPRODUCTION.md embeds),
+    per test set: under a ``{level} Test set …`` heading each, one level deeper, unless the
+    paper's test set is the only one."""
+    sets, headed = _per_set(report)
+    if not headed:
+        return _tables_markdown_one(report, with_paper, level)
+    out = []
+    for name, sub in sets:
+        title = _set_title(name)
+        out += [f"{level} {title[0].upper()}{title[1:]}", ""]
+        out.append(_tables_markdown_one(sub, with_paper and name == IN_RANGE, level + "#"))
+    return "\n".join(out)
+
+
+def _tables_markdown_one(report: Report, with_paper: bool, level: str) -> str:
     out = []
     for metric in report.metrics:
         out += [
@@ -189,46 +239,69 @@ def render_markdown(report: Report, with_paper: bool = False, figures: list[str]
 
 
 def render_latex(report: Report) -> str:
-    """One ``tabular`` per metric, best mean per column in bold."""
+    """One ``tabular`` per metric and test set, best mean per column in bold."""
+    sets, headed = _per_set(report)
+    out = []
+    for name, sub in sets:
+        if headed:
+            out.append(f"% {_set_title(name)}")
+        out += _latex_one(sub, f" ({name})" if headed else "")
+    return "\n".join(out)
+
+
+def _latex_one(report: Report, suffix: str) -> list[str]:
     out = []
     for metric in report.metrics:
         header, body = _rows(report, metric, False, lambda s: f"\\textbf{{{s}}}")
-        out.append(f"% {_title(metric)}")
+        out.append(f"% {_title(metric)}{suffix}")
         out.append("\\begin{tabular}{l" + "c" * (len(header) - 1) + "}")
         out.append("\\hline")
         out.append(" & ".join(header) + " \\\\ \\hline")
         for row in body:
             out.append(" & ".join(c.replace("±", "$\\pm$") for c in row) + " \\\\")
         out.append("\\hline\n\\end{tabular}\n")
-    return "\n".join(out)
+    return out
 
 
 def tidy_csv(report: Report) -> str:
-    """The tables as tidy CSV: task, method, train_k, metric, mean, std, n (+ planned, failed)."""
+    """The tables as tidy CSV: task, method, train_k, metric, mean, std, n (+ planned, failed,
+    and the test_set of the row, last so that older readers' column positions hold)."""
     cols = ["task", "method", "train_k", "metric", "mean", "std", "n", "planned", "failed"]
-    return report.table[cols].to_csv(index=False)
+    return report.table[[*cols, "test_set"]].to_csv(index=False)
 
 
 def write_report_files(report: Report, out, with_paper: bool = False) -> list:
-    """Write ``report.md``, ``tables.csv``, ``stats.csv`` and every figure into ``out``."""
+    """Write ``report.md``, ``tables.csv``, ``stats.csv`` and every figure into ``out``.
+
+    The ART figure, drawn from test returns, exists per test set (``art-<task>.png`` of the
+    in-range set, ``art-<task>-<set>.png`` of another); heat maps are of the in-range grid,
+    training curves and weights of training, so those exist once per task.
+    """
+    import tempfile
     from pathlib import Path
 
     from robench import plots
+    from robench.report import test_set_view
     from robench.trial import write_atomic
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     figures = []
-    for task in report.tasks:
-        for name, fn in (
-            ("heatmap", plots.plot_heatmaps),
-            ("art", plots.plot_art),
-            ("curves", plots.plot_training_curves),
-            ("weights", plots.plot_weight_diagnostics),
-        ):
-            path = out / f"{name}-{task}.png"
-            if fn(report, task, path):
-                figures.append(path.name)
+    with tempfile.TemporaryDirectory() as tmp:
+        # plot_art reads each trial's eval.csv: hand it one set's rows at a time
+        views = {name: test_set_view(report, name, tmp) for name in report.test_sets}
+        for task in report.tasks:
+            drawn = [("heatmap", plots.plot_heatmaps, report, "")]
+            for name, view in views.items():
+                drawn.append(("art", plots.plot_art, view, "" if name == IN_RANGE else f"-{name}"))
+            drawn += [
+                ("curves", plots.plot_training_curves, report, ""),
+                ("weights", plots.plot_weight_diagnostics, report, ""),
+            ]
+            for kind, fn, source, suffix in drawn:
+                path = out / f"{kind}-{task}{suffix}.png"
+                if fn(source, task, path):
+                    figures.append(path.name)
     write_atomic(out / "report.md", render_markdown(report, with_paper, figures))
     write_atomic(out / "tables.csv", tidy_csv(report))
     write_atomic(out / "stats.csv", report.stats.to_csv(index=False))
