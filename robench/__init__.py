@@ -18,6 +18,7 @@ _LAZY = {
     "Box": "robench.params",
     "Uniform": "robench.params",
     "TruncatedNormal": "robench.params",
+    "UniformBands": "robench.params",
     "DriftingStream": "robench.params",
     "blocks": "robench.params",
     "Task": "robench.task",
@@ -42,7 +43,15 @@ if TYPE_CHECKING:
     from robench import metrics, params, registry
     from robench.api import list_tasks, make_task
     from robench.method import Method, MethodConfig, make_method
-    from robench.params import Box, DriftingStream, Param, TruncatedNormal, Uniform, blocks
+    from robench.params import (
+        Box,
+        DriftingStream,
+        Param,
+        TruncatedNormal,
+        Uniform,
+        UniformBands,
+        blocks,
+    )
     from robench.ppo.config import PPOConfig
     from robench.ppo.policy import Policy
     from robench.suite import load_suite
