@@ -19,6 +19,7 @@ import pandas as pd
 from robench.params import blocks
 from robench.ppo.policy import Policy
 from robench.ppo.rollout import collect
+from robench.stepping import make_stepper
 from robench.task import IN_RANGE
 
 __all__ = [
@@ -84,6 +85,7 @@ def evaluate(
     num_envs: int = 8,
     *,
     deterministic: bool = True,
+    stepping: str = "batched",
 ) -> pd.DataFrame:
     """Run the policy on every test environment.
 
@@ -97,6 +99,8 @@ def evaluate(
         deterministic: The mean action (default); False samples actions, with noise drawn
             from a generator seeded by ``seed`` (the result then also depends on ``num_envs``,
             which fixes the order in which episodes draw it).
+        stepping: ``batched`` (the task's batched stepper, equal to Gymnasium's ``step``) or
+            ``gym`` (see :mod:`robench.stepping`).
 
     Returns:
         One row per episode: ``param_index``, ``episode``, one column per parameter,
@@ -105,10 +109,10 @@ def evaluate(
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     plan = [p for p in params_list for _ in range(episodes)]
-    envs = [task.make_unwrapped() for _ in range(max(1, min(num_envs, len(plan))))]
+    stepper = make_stepper(task, max(1, min(num_envs, len(plan))), stepping)
     try:
         batch = collect(
-            envs,
+            stepper,
             policy,
             plan,
             task.max_episode_steps,
@@ -118,8 +122,7 @@ def evaluate(
             record=False,
         )
     finally:
-        for env in envs:
-            env.close()
+        stepper.close()
     rows = []
     for i, ep in enumerate(batch.episodes):
         row = {"param_index": i // episodes, "episode": i % episodes}

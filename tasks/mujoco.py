@@ -219,10 +219,17 @@ class ReacherTask(MujocoTask):
         if not params:
             env.model, env.data = env._nominal_model, env._nominal_data
         else:
-            env.model = _reacher_model(
+            model = _reacher_model(
                 env.fullpath, params.get("body_size", 0.01), params.get("body_length", 0.1)
             )
-            env.data = mujoco.MjData(env.model)
+            # A new MjData costs more than the compile (~0.4 ms): reuse the env's own when the
+            # new geometry has the same sizes (it always has; reset's mj_resetData clears it,
+            # and tests/test_stepping.py checks the episode is the one a fresh MjData gives).
+            data = getattr(env, "_geometry_data", None)
+            if data is None or not _same_layout(data.model, model):
+                data = mujoco.MjData(model)
+                env._geometry_data = data
+            env.model, env.data = model, data
         # The renderer holds the model it was built with; point it at the current one.
         renderer = env.mujoco_renderer
         if renderer.model is not env.model:
@@ -237,9 +244,7 @@ def _reacher_model(xml_path: str, body_size: float, body_length: float):
     Cached: a test set or DB-UOR's blocks reuse the same few hundred geometries. MjModel is
     only read by the envs (MjData carries the state), so sharing one compiled model is safe.
     """
-    import mujoco
-
-    spec = mujoco.MjSpec.from_file(xml_path)
+    spec = _reacher_spec(xml_path)  # parsed once; recompiling an edited spec is exact
     for link in ("link0", "link1"):
         geom = spec.geom(link)
         geom.fromto = [0.0, 0.0, 0.0, body_length, 0.0, 0.0]
@@ -247,6 +252,19 @@ def _reacher_model(xml_path: str, body_size: float, body_length: float):
     spec.body("body1").pos = [body_length, 0.0, 0.0]
     spec.body("fingertip").pos = [body_length, 0.0, 0.0]
     return spec.compile()
+
+
+@functools.lru_cache(maxsize=8)
+def _reacher_spec(xml_path: str):
+    import mujoco
+
+    return mujoco.MjSpec.from_file(xml_path)
+
+
+def _same_layout(a: Any, b: Any) -> bool:
+    """Whether an MjData allocated for model ``a`` fits model ``b`` exactly."""
+    keys = ("nq", "nv", "nu", "na", "nbody", "ngeom", "nbuffer", "narena", "nsensordata")
+    return all(getattr(a, k) == getattr(b, k) for k in keys)
 
 
 def _density_friction_box() -> Box:

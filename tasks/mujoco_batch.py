@@ -327,10 +327,16 @@ class MujocoStepper:
         self.frame_skip = int(env.frame_skip)
         self.models = [e.model for e in self.envs]
         self.datas = [e.data for e in self.envs]
+        # per slot: its data's ctrl and the kernel's arrays, as views taken once per reset
+        # (mjData's attributes build a new numpy view on every access)
+        self._views = [self._take_views(d) for d in self.datas]
         self._shapes = {f: np.shape(getattr(env.data, f)) for f in self.kernel.fields}
         self._nbody = int(env.model.nbody)
         self._mass = np.zeros((self.n, self._nbody))
         self._position: np.ndarray | None = None  # (n, m) coordinates after each slot's last step
+
+    def _take_views(self, d: Any) -> tuple[np.ndarray, list[np.ndarray]]:
+        return d.ctrl, [getattr(d, f) for f in self.kernel.fields]
 
     def _gather(self, slots: Sequence[int]) -> dict[str, np.ndarray]:
         g = {f: np.empty((len(slots), *shape)) for f, shape in self._shapes.items()}
@@ -345,6 +351,7 @@ class MujocoStepper:
         # the env's own reset: its parameters, mj_resetData, reset noise and mj_forward
         obs, _ = env.reset(seed=int(seed), options={"params": dict(params)})
         self.models[slot], self.datas[slot] = env.model, env.data  # Reacher rebuilds its model
+        self._views[slot] = self._take_views(env.data)
         self._mass[slot] = env.model.body_mass
         position = self.kernel.position(self._gather([slot]), self._mass[slot : slot + 1])
         if position is not None:
@@ -358,17 +365,19 @@ class MujocoStepper:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         slots = np.asarray(slots, dtype=np.intp)
         mj_step, post, fs = self._mj_step, self._post_constraint, self.frame_skip
-        fields, need_post = self.kernel.fields, self.kernel.post_constraint
-        g = {f: np.empty((len(slots), *shape)) for f, shape in self._shapes.items()}
+        need_post = self.kernel.post_constraint
+        outs = [np.empty((len(slots), *shape)) for shape in self._shapes.values()]
         actions = np.asarray(actions, dtype=np.float64)
+        models, datas, views = self.models, self.datas, self._views
         for j, s in enumerate(slots.tolist()):
-            m, d = self.models[s], self.datas[s]
-            d.ctrl[:] = actions[j]
-            mj_step(m, d, nstep=fs)
+            ctrl, arrays = views[s]
+            ctrl[:] = actions[j]
+            mj_step(models[s], datas[s], nstep=fs)
             if need_post:
-                post(m, d)
-            for f in fields:
-                g[f][j] = getattr(d, f)
+                post(models[s], datas[s])
+            for out, a in zip(outs, arrays):
+                out[j] = a
+        g = dict(zip(self._shapes, outs))
         before = after = None
         if self._position is not None:
             before = self._position[slots]

@@ -64,12 +64,19 @@ def test_batch_gae_does_not_leak_across_episodes():
     np.testing.assert_array_equal(adv, np.concatenate([a0, a1]))
 
 
+# float64 passes agree with float64 autograd to round-off; float32 passes with float32 autograd
+# on the same float32-rounded weights and inputs to float32 tolerances (the two sum in
+# different orders), which bounds what the float32 path changes in a gradient.
+TOLERANCES = {"float64": (1e-12, 1e-9, 1e-12), "float32": (2e-6, 2e-4, 2e-6)}
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
 @pytest.mark.parametrize("activation", ["tanh", "relu"])
 @pytest.mark.parametrize("clip_vf", [None, 0.1])
-def test_gradient_equals_torch_autograd(activation, clip_vf):
+def test_gradient_equals_torch_autograd(activation, clip_vf, dtype):
     torch = pytest.importorskip("torch")
     rng = np.random.default_rng(1)
-    net = ActorCritic(5, 2, (7, 6), activation, log_std_init=-0.3, rng=rng)
+    net = ActorCritic(5, 2, (7, 6), activation, log_std_init=-0.3, rng=rng, dtype=dtype)
     net.flat[...] += rng.normal(scale=0.1, size=net.flat.shape)  # biases non-zero too
     m = 13
     obs, act = rng.normal(size=(m, 5)), rng.normal(size=(m, 2))
@@ -80,7 +87,15 @@ def test_gradient_equals_torch_autograd(activation, clip_vf):
         obs, act, old_logp, old_v, adv, ret, 0.2, clip_vf, 0.01, 0.5, grad
     )
 
-    P = {k: torch.tensor(v, dtype=torch.float64, requires_grad=True) for k, v in net.params.items()}
+    tdt = getattr(torch, dtype)
+
+    def t(a):
+        return torch.tensor(np.asarray(a, dtype=dtype))
+
+    P = {
+        k: torch.tensor(v.astype(dtype), dtype=tdt, requires_grad=True)
+        for k, v in net.params.items()
+    }
     f = torch.tanh if activation == "tanh" else torch.relu
 
     def trunk(net_name, x):
@@ -88,25 +103,45 @@ def test_gradient_equals_torch_autograd(activation, clip_vf):
             x = f(x @ P[f"{net_name}.{i}.weight"] + P[f"{net_name}.{i}.bias"])
         return x
 
-    x = torch.tensor(obs)
+    x = t(obs)
     mean = trunk("pi", x) @ P["action.weight"] + P["action.bias"]
     dist = torch.distributions.Normal(mean, torch.exp(P["log_std"]))
-    logp = dist.log_prob(torch.tensor(act)).sum(-1)
-    ratio = torch.exp(logp - torch.tensor(old_logp))
-    a = torch.tensor(adv)
+    logp = dist.log_prob(t(act)).sum(-1)
+    ratio = torch.exp(logp - t(old_logp))
+    a = t(adv)
     pg = -torch.min(ratio * a, torch.clamp(ratio, 0.8, 1.2) * a).mean()
     v = (trunk("vf", x) @ P["value.weight"] + P["value.bias"])[:, 0]
     if clip_vf is not None:
-        ov = torch.tensor(old_v)
+        ov = t(old_v)
         v = ov + torch.clamp(v - ov, -clip_vf, clip_vf)
-    vl = ((torch.tensor(ret) - v) ** 2).mean()
+    vl = ((t(ret) - v) ** 2).mean()
     loss = pg - 0.01 * dist.entropy().sum(-1).mean() + 0.5 * vl
     loss.backward()
-    assert terms.loss == pytest.approx(loss.item(), rel=1e-12)
+    loss_rtol, rtol, atol = TOLERANCES[dtype]
+    assert grad.dtype == np.float64  # handed back in float64 whatever the compute dtype
+    assert terms.loss == pytest.approx(loss.item(), rel=loss_rtol)
     for name, sl in net.slices.items():
         np.testing.assert_allclose(
-            grad[sl], P[name].grad.numpy().reshape(-1), rtol=1e-9, atol=1e-12, err_msg=name
+            grad[sl], P[name].grad.numpy().reshape(-1), rtol=rtol, atol=atol, err_msg=name
         )
+
+
+def test_float32_passes_track_float64():
+    """The float32 forward pass equals the float64 one to float32 round-off, and a float32
+    network starts from bit-identical float64 weights."""
+    a = ActorCritic(11, 3, (64, 64), rng=np.random.default_rng(2))
+    b = ActorCritic(11, 3, (64, 64), rng=np.random.default_rng(2), dtype="float32")
+    np.testing.assert_array_equal(a.flat, b.flat)
+    assert b.flat.dtype == np.float64
+    obs = np.random.default_rng(3).normal(size=(50, 11))
+    assert b.mean(obs).dtype == np.float64 and b.value(obs).dtype == np.float64
+    np.testing.assert_allclose(b.mean(obs), a.mean(obs), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(b.value(obs), a.value(obs), rtol=1e-5, atol=1e-6)
+    b.flat[:] += 0.01  # the compute copy follows every write to the master weights
+    a.flat[:] += 0.01
+    np.testing.assert_allclose(b.value(obs), a.value(obs), rtol=1e-5, atol=1e-5)
+    with pytest.raises(ValueError, match="dtype"):
+        ActorCritic(3, 1, (4,), dtype="float16")
 
 
 def test_adam_matches_torch():

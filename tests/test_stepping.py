@@ -160,3 +160,41 @@ def test_unknown_stepping_and_fallback():
     assert isinstance(stepper, GymStepper)
     with pytest.raises(ValueError, match="stepping must be"):
         PPOConfig(stepping="fast")
+
+
+def test_reacher_reused_data_gives_the_fresh_episode():
+    """Reacher rebuilds its model per geometry and reuses its MjData: an episode after other
+    geometries equals the same episode in a brand-new env."""
+    task = robench.make_task("reacher")
+    params = {"body_size": 0.03, "body_length": 0.12}
+    used = task.make_unwrapped()
+    for p in (
+        {"body_size": 0.01, "body_length": 0.1},
+        {},
+        {"body_size": 0.045, "body_length": 0.13},
+    ):
+        used.reset(seed=1, options={"params": p})
+        used.step(np.ones(2))
+    fresh = task.make_unwrapped()
+    o1, _ = used.reset(seed=7, options={"params": params})
+    o2, _ = fresh.reset(seed=7, options={"params": params})
+    np.testing.assert_array_equal(o1, o2)
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(50, 2))
+    for a in actions:
+        s1, s2 = used.step(a), fresh.step(a)
+        np.testing.assert_array_equal(s1[0], s2[0])
+        assert s1[1] == s2[1]
+
+
+@pytest.mark.parametrize("name", ["hopper", "ant"])
+def test_training_is_bit_identical_through_either_stepper(name):
+    """The fast path changes no result: a short training run gives the same weights."""
+    from robench.method import make_method
+    from robench.ppo.trainer import train
+
+    flats = []
+    for stepping in ("gym", "batched"):
+        config = PPOConfig(num_envs=4, stepping=stepping, steps_per_iteration=1000)
+        result = train(robench.make_task(name), make_method("dr-g"), config, 3000, seed=3)
+        flats.append(result.policy.net.flat)
+    np.testing.assert_array_equal(flats[0], flats[1])

@@ -20,6 +20,10 @@ class PPOConfig:
     """Widths of the hidden layers of both the actor and the critic MLP."""
     activation: Literal["tanh", "relu"] = "tanh"
     """Hidden-layer nonlinearity."""
+    network_dtype: Literal["float32", "float64"] = "float32"
+    """Precision of the networks' forward and backward passes. The weights, Adam's moments
+    and the gradient clip stay float64 either way; float32 passes are ~2× faster here (float64
+    ``tanh`` is not vectorised) and learn the same (``benchmarks/learning.py``)."""
     log_std_init: float = 0.0
     """Initial log standard deviation of the state-independent Gaussian policy."""
     actor_lr: float = 3e-4
@@ -114,6 +118,10 @@ class PPOConfig:
             ),
             (self.reward_clip > 0, "reward_clip must be > 0"),
             (self.stepping in ("batched", "gym"), "stepping must be 'batched' or 'gym'"),
+            (
+                self.network_dtype in ("float32", "float64"),
+                "network_dtype must be 'float32' or 'float64'",
+            ),
         ]
         for ok, message in checks:
             if not ok:

@@ -8,6 +8,13 @@ rollouts need no separate inference copy. The gradients are checked against torc
 
 All parameters live in one flat float64 vector (``ActorCritic.flat``) and every weight matrix
 is a view into it, so Adam and gradient clipping are a handful of vectorised operations.
+
+**Compute precision.** With ``dtype="float32"`` the forward and backward passes run in float32
+on a float32 copy of ``flat`` taken at the start of every pass (a few µs; it can never be
+stale), and gradients are handed back in float64. The master weights, the Adam moments and
+the gradient clip stay float64, so only the arithmetic of the passes is rounded. Why: on this
+kind of CPU ``np.tanh`` on float64 costs ~5× its float32 cost (AVX2 vectorises only float32),
+and the activations are most of a pass's work.
 """
 
 from __future__ import annotations
@@ -59,6 +66,8 @@ class ActorCritic:
         log_std_init: Initial log-std.
         rng: Source of the orthogonal initialisation (gains √2 hidden, 0.01 policy head, 1 value
             head, zero biases, as SB3).
+        dtype: Precision of the forward and backward passes, ``"float64"`` or ``"float32"``
+            (see the module docstring); the parameters themselves are always float64.
     """
 
     def __init__(
@@ -69,9 +78,13 @@ class ActorCritic:
         activation: str = "tanh",
         log_std_init: float = 0.0,
         rng: np.random.Generator | None = None,
+        dtype: str = "float64",
     ) -> None:
         if activation not in ("tanh", "relu"):
             raise ValueError(f"activation must be 'tanh' or 'relu', got {activation!r}")
+        if dtype not in ("float64", "float32"):
+            raise ValueError(f"dtype must be 'float64' or 'float32', got {dtype!r}")
+        self.dtype = np.dtype(dtype)
         self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)
         self.hidden_sizes = tuple(int(h) for h in hidden_sizes)
         self.activation = activation
@@ -103,6 +116,19 @@ class ActorCritic:
             w = self.params[name]
             w[...] = _orthogonal(rng, w.shape[1], w.shape[0], gain).T
         self.params["log_std"][...] = log_std_init
+        if self.dtype == np.float64:
+            self._flat_c, self._params_c = self.flat, self.params
+        else:  # the compute copy and its named views, built once
+            self._flat_c = np.empty(total, dtype=self.dtype)
+            self._params_c = {
+                n: self._flat_c[sl].reshape(self.params[n].shape) for n, sl in self.slices.items()
+            }
+
+    def _compute_params(self) -> dict[str, np.ndarray]:
+        """The weights in the compute dtype (a fresh copy of :attr:`flat` for float32)."""
+        if self._flat_c is not self.flat:
+            np.copyto(self._flat_c, self.flat, casting="same_kind")
+        return self._params_c
 
     # --- parameter groups ----------------------------------------------------------------
     def is_actor(self) -> np.ndarray:
@@ -117,8 +143,9 @@ class ActorCritic:
     def _act(self, x: np.ndarray) -> np.ndarray:
         return np.tanh(x, out=x) if self.activation == "tanh" else np.maximum(x, 0.0, out=x)
 
-    def _trunk(self, net: str, x: np.ndarray, keep: list | None = None) -> np.ndarray:
-        p = self.params
+    def _trunk(
+        self, net: str, x: np.ndarray, p: dict[str, np.ndarray], keep: list | None = None
+    ) -> np.ndarray:
         for i in range(self.n_hidden):
             x = self._act(x @ p[f"{net}.{i}.weight"] + p[f"{net}.{i}.bias"])
             if keep is not None:
@@ -126,23 +153,34 @@ class ActorCritic:
         return x
 
     def mean(self, obs: np.ndarray) -> np.ndarray:
-        """Mean action, ``(n, obs_dim)`` → ``(n, act_dim)``."""
-        return self._trunk("pi", obs) @ self.params["action.weight"] + self.params["action.bias"]
+        """Mean action, ``(n, obs_dim)`` → ``(n, act_dim)`` float64."""
+        p = self._compute_params()
+        x = np.asarray(obs, dtype=self.dtype)
+        out = self._trunk("pi", x, p) @ p["action.weight"] + p["action.bias"]
+        return out.astype(np.float64, copy=False)
 
     def value(self, obs: np.ndarray) -> np.ndarray:
-        """State value, ``(n, obs_dim)`` → ``(n,)``."""
-        h = self._trunk("vf", obs)
-        return (h @ self.params["value.weight"] + self.params["value.bias"])[:, 0]
+        """State value, ``(n, obs_dim)`` → ``(n,)`` float64."""
+        p = self._compute_params()
+        h = self._trunk("vf", np.asarray(obs, dtype=self.dtype), p)
+        return (h @ p["value.weight"] + p["value.bias"])[:, 0].astype(np.float64, copy=False)
 
     def log_prob(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
-        """Log-density of ``actions`` ``(n, act_dim)`` given ``obs`` → ``(n,)``."""
+        """Log-density of ``actions`` ``(n, act_dim)`` given ``obs`` → ``(n,)`` (float64
+        arithmetic on the compute-dtype mean)."""
         s = self.params["log_std"]
         z = (actions - self.mean(obs)) * np.exp(-s)
         return -0.5 * (z**2).sum(-1) - s.sum() - 0.5 * self.act_dim * LOG_2PI
 
     # --- loss and gradient -----------------------------------------------------------------
     def _backward_trunk(
-        self, net: str, x: np.ndarray, hs: list[np.ndarray], g: np.ndarray, grad: dict
+        self,
+        net: str,
+        x: np.ndarray,
+        hs: list[np.ndarray],
+        g: np.ndarray,
+        grad: dict,
+        p: dict[str, np.ndarray],
     ) -> None:
         """Backpropagate ``g`` (gradient w.r.t. the last hidden output) through the trunk."""
         for i in reversed(range(self.n_hidden)):
@@ -152,15 +190,18 @@ class ActorCritic:
             grad[f"{net}.{i}.weight"][...] = inp.T @ g
             grad[f"{net}.{i}.bias"][...] = g.sum(0)
             if i > 0:
-                g = g @ self.params[f"{net}.{i}.weight"].T
+                g = g @ p[f"{net}.{i}.weight"].T
 
-    def _grad_views(self, grad_out: np.ndarray) -> dict[str, np.ndarray]:
-        """Named views into a flat gradient buffer, built once per buffer (a hot path)."""
+    def _grad_views(self, grad_out: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The buffer the passes write gradients into (``grad_out`` itself, or a compute-dtype
+        buffer copied into it afterwards) and its named views, built once per buffer (a hot
+        path)."""
         cached = getattr(self, "_grad_cache", None)
         if cached is None or cached[0] is not grad_out:
-            views = {n: grad_out[sl].reshape(self.params[n].shape) for n, sl in self.slices.items()}
-            self._grad_cache = (grad_out, views)
-        return self._grad_cache[1]
+            buf = grad_out if grad_out.dtype == self.dtype else np.empty_like(grad_out, self.dtype)
+            views = {n: buf[sl].reshape(self.params[n].shape) for n, sl in self.slices.items()}
+            self._grad_cache = (grad_out, buf, views)
+        return self._grad_cache[1], self._grad_cache[2]
 
     def ppo_loss_and_grad(
         self,
@@ -180,15 +221,20 @@ class ActorCritic:
 
         ``loss = −mean(min(ρÂ, clip(ρ, 1±ε)Â)) − c_ent·H + c_vf·mean((R − V)²)`` with
         ρ = π(a|s)/π_old(a|s) and Â the (already weighted) advantages. The gradient w.r.t.
-        :attr:`flat` is written into ``grad_out`` ``(P,)``.
+        :attr:`flat` is written into ``grad_out`` ``(P,)`` (float64 whatever the compute
+        dtype); the array arguments are cast to the compute dtype (free when they already are).
         """
-        p = self.params
+        p = self._compute_params()
+        dt = self.dtype
+        obs, actions = np.asarray(obs, dtype=dt), np.asarray(actions, dtype=dt)
+        old_logp, old_values = np.asarray(old_logp, dtype=dt), np.asarray(old_values, dtype=dt)
+        advantages, returns = np.asarray(advantages, dtype=dt), np.asarray(returns, dtype=dt)
         m = obs.shape[0]
-        grad = self._grad_views(grad_out)
+        buf, grad = self._grad_views(grad_out)
 
         # actor
         hs_pi: list[np.ndarray] = []
-        h = self._trunk("pi", obs, hs_pi)
+        h = self._trunk("pi", obs, p, hs_pi)
         mean = h @ p["action.weight"] + p["action.bias"]
         s = p["log_std"]
         inv_std = np.exp(-s)
@@ -198,7 +244,8 @@ class ActorCritic:
         ratio = np.exp(log_ratio)
         surr1 = ratio * advantages
         surr2 = np.clip(ratio, 1.0 - clip_range, 1.0 + clip_range) * advantages
-        policy_loss = -np.minimum(surr1, surr2).mean()
+        # sum / m: what .mean() computes, without its Python wrapper (a hot path)
+        policy_loss = -np.minimum(surr1, surr2).sum() / m
         entropy = float((s + 0.5 * (1.0 + LOG_2PI)).sum())
         # d(−mean min)/dρ: −Â/m where the unclipped term is the minimum (inside the clip range
         # both terms are equal and the gradient is the same), 0 where the clipped one is.
@@ -207,11 +254,11 @@ class ActorCritic:
         grad["log_std"][...] = (g_logp[:, None] * (z * z - 1.0)).sum(0) - ent_coef
         grad["action.weight"][...] = h.T @ g_mean
         grad["action.bias"][...] = g_mean.sum(0)
-        self._backward_trunk("pi", obs, hs_pi, g_mean @ p["action.weight"].T, grad)
+        self._backward_trunk("pi", obs, hs_pi, g_mean @ p["action.weight"].T, grad, p)
 
         # critic
         hs_vf: list[np.ndarray] = []
-        hv = self._trunk("vf", obs, hs_vf)
+        hv = self._trunk("vf", obs, p, hs_vf)
         v = (hv @ p["value.weight"] + p["value.bias"])[:, 0]
         if clip_range_vf is not None:
             dv = v - old_values
@@ -220,11 +267,13 @@ class ActorCritic:
         else:
             v_used, pass_through = v, True
         err = v_used - returns
-        value_loss = float((err**2).mean())
+        value_loss = float((err**2).sum() / m)
         g_v = (vf_coef * 2.0 / m) * err * pass_through
         grad["value.weight"][...] = hv.T @ g_v[:, None]
         grad["value.bias"][...] = g_v.sum()
-        self._backward_trunk("vf", obs, hs_vf, g_v[:, None] @ p["value.weight"].T, grad)
+        self._backward_trunk("vf", obs, hs_vf, g_v[:, None] @ p["value.weight"].T, grad, p)
+        if buf is not grad_out:
+            np.copyto(grad_out, buf)
 
         loss = policy_loss - ent_coef * entropy + vf_coef * value_loss
         return LossTerms(
@@ -232,22 +281,29 @@ class ActorCritic:
             float(policy_loss),
             value_loss,
             entropy,
-            float(((ratio - 1.0) - log_ratio).mean()),
-            float((np.abs(ratio - 1.0) > clip_range).mean()),
+            float(((ratio - 1.0) - log_ratio).sum() / m),
+            np.count_nonzero(np.abs(ratio - 1.0) > clip_range) / m,
         )
 
     # --- persistence -------------------------------------------------------------------------
     def arch(self) -> dict:
-        return {
+        arch = {
             "obs_dim": self.obs_dim,
             "act_dim": self.act_dim,
             "hidden_sizes": list(self.hidden_sizes),
             "activation": self.activation,
         }
+        if self.dtype != np.float64:  # older files have no key and mean float64
+            arch["dtype"] = self.dtype.name
+        return arch
 
     @staticmethod
     def size_of(
-        obs_dim: int, act_dim: int, hidden_sizes: tuple[int, ...] | list[int], activation: str
+        obs_dim: int,
+        act_dim: int,
+        hidden_sizes: tuple[int, ...] | list[int],
+        activation: str,
+        dtype: str = "float64",
     ) -> int:
         """Entries of :attr:`flat` for this architecture (computed, nothing allocated)."""
         sizes = [obs_dim, *hidden_sizes]
@@ -257,7 +313,13 @@ class ActorCritic:
 
     @classmethod
     def from_arch(cls, arch: dict, flat: np.ndarray) -> ActorCritic:
-        net = cls(arch["obs_dim"], arch["act_dim"], tuple(arch["hidden_sizes"]), arch["activation"])
+        net = cls(
+            arch["obs_dim"],
+            arch["act_dim"],
+            tuple(arch["hidden_sizes"]),
+            arch["activation"],
+            dtype=arch.get("dtype", "float64"),
+        )
         if flat.shape != net.flat.shape:
             raise ValueError(f"parameter vector has {flat.shape[0]} entries, need {net.flat.size}")
         net.flat[...] = flat
@@ -293,16 +355,34 @@ class Adam:
         """Multiplies every learning rate (a schedule sets it before an update)."""
 
     def step(self, grad: np.ndarray) -> None:
+        # In place through two scratch buffers, in the same order of operations as the plain
+        # expressions (so the same bits), without a temporary per operation: on ~10⁴
+        # parameters each temporary costs as much as the arithmetic.
+        if getattr(self, "_tmp", None) is None or self._tmp.shape != self.params.shape:
+            self._tmp, self._tmp2 = np.empty_like(self.params), np.empty_like(self.params)
+        tmp, tmp2 = self._tmp, self._tmp2
         self.t += 1
         self.m *= self.b1
-        self.m += (1.0 - self.b1) * grad
+        np.multiply(grad, 1.0 - self.b1, out=tmp)  # (1 − β1)·g
+        self.m += tmp
         self.v *= self.b2
-        self.v += (1.0 - self.b2) * grad * grad
+        np.multiply(grad, 1.0 - self.b2, out=tmp)  # (1 − β2)·g·g
+        tmp *= grad
+        self.v += tmp
         bc1 = 1.0 - self.b1**self.t
         bc2_sqrt = math.sqrt(1.0 - self.b2**self.t)
-        denom = np.sqrt(self.v) / bc2_sqrt + self.eps
-        step = self.lr / bc1 if self.lr_factor == 1.0 else self.lr * (self.lr_factor / bc1)
-        self.params -= step * self.m / denom
+        np.sqrt(self.v, out=tmp)  # denom = √v / √bc2 + eps
+        tmp /= bc2_sqrt
+        tmp += self.eps
+        if self.lr_factor == 1.0 and bc1 == 1.0:  # β1^t has underflowed: lr / 1 is lr
+            np.copyto(tmp2, self.lr)
+        elif self.lr_factor == 1.0:
+            np.divide(self.lr, bc1, out=tmp2)
+        else:
+            np.multiply(self.lr, self.lr_factor / bc1, out=tmp2)
+        tmp2 *= self.m  # step · m / denom
+        tmp2 /= tmp
+        self.params -= tmp2
 
     def state(self) -> dict:
         return {"m": self.m.copy(), "v": self.v.copy(), "t": self.t}

@@ -70,7 +70,13 @@ class Policy:
     def create(cls, obs_dim: int, act_dim: int, low, high, config, rng) -> Policy:
         """A freshly initialised policy for a ``PPOConfig``."""
         net = ActorCritic(
-            obs_dim, act_dim, config.hidden_sizes, config.activation, config.log_std_init, rng
+            obs_dim,
+            act_dim,
+            config.hidden_sizes,
+            config.activation,
+            config.log_std_init,
+            rng,
+            dtype=config.network_dtype,
         )
         rms = RunningMeanStd((obs_dim,)) if config.normalize_obs else None
         return cls(net, rms, low, high, config.obs_clip)
@@ -192,11 +198,14 @@ def _checked_arch(path, arch) -> dict:
         raise ValueError(f"{path}: arch.hidden_sizes must be a list of 1 to {MAX_LAYERS} widths")
     if arch.get("activation") not in ("tanh", "relu"):
         raise ValueError(f"{path}: arch.activation must be 'tanh' or 'relu'")
+    if arch.get("dtype", "float64") not in ("float64", "float32"):
+        raise ValueError(f"{path}: arch.dtype must be 'float64' or 'float32'")
     return {
         "obs_dim": whole("obs_dim", arch.get("obs_dim"), 1, MAX_DIM),
         "act_dim": whole("act_dim", arch.get("act_dim"), 1, MAX_DIM),
         "hidden_sizes": [whole("hidden_sizes", h, 1, MAX_WIDTH) for h in hidden],
         "activation": arch["activation"],
+        "dtype": arch.get("dtype", "float64"),
     }
 
 

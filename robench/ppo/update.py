@@ -123,8 +123,11 @@ def update(
         w = weights[kept]
         w_factor = w / w.mean()
         raw_adv = advantages[kept]
-    obs, actions = batch.obs[kept], batch.actions[kept]
-    old_logp, old_values, ret = batch.logp[kept], batch.values[kept], returns[kept]
+    dt = net.dtype  # cast once here rather than in every minibatch
+    obs, actions = batch.obs[kept].astype(dt), batch.actions[kept].astype(dt)
+    old_logp, old_values = batch.logp[kept].astype(dt), batch.values[kept].astype(dt)
+    ret = returns[kept].astype(dt)
+    adv = adv.astype(dt)
     n = kept.size
     if config.n_minibatches > 0:
         size = max(1, -(-n // config.n_minibatches))  # ceil: exactly n_minibatches (or fewer)
@@ -150,9 +153,10 @@ def update(
                 last_values=last,
             )
             _, adv = prepare(full_adv, weights, config.normalize_advantage and not per_minibatch)
+            adv = adv.astype(dt)
             if per_minibatch:
                 raw_adv = full_adv[kept]
-            ret = full_ret[kept]
+            ret = full_ret[kept].astype(dt)
         perm = rng.permutation(n)
         epoch_kl = 0.0
         epoch_steps = 0
