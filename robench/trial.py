@@ -225,26 +225,56 @@ def _git_commit() -> str | None:
 _CODE_VERSION: list[str] = []
 
 
-def code_version() -> str:
-    """12 hex digits of the SHA-256 of robench's own source (the core, the methods and the
-    tasks): two trials with the same id but different code versions were computed by different
-    code. Computed once per process."""
-    if not _CODE_VERSION:
-        import robench
+# Modules that only read results (reports, figures, statistics, the CLI and its rendering,
+# tuning's bookkeeping, exports): a change to them recomputes nothing, so they are left out of
+# the code version and do not make a store's trials stale.
+PRESENTATION_MODULES = frozenset(
+    {
+        "aggregate.py",
+        "api.py",
+        "cli.py",
+        "cli_progress.py",
+        "export.py",
+        "iterations.py",
+        "plots.py",
+        "report.py",
+        "report_render.py",
+        "testing.py",
+    }
+)
 
+
+def code_version() -> str:
+    """12 hex digits of the SHA-256 of the robench source that computes results (the core, the
+    methods and the tasks; not :data:`PRESENTATION_MODULES`): two trials with the same id but
+    different code versions were computed by different code. Computed once per process."""
+    if not _CODE_VERSION:
         h = hashlib.sha256()
-        roots = [Path(robench.__file__).resolve().parent]
-        for sub in ("methods", "tasks"):
-            try:
-                module = __import__(f"robench.{sub}", fromlist=["_"])
-                roots.append(Path(module.__file__).resolve().parent)
-            except ImportError:  # pragma: no cover - always installed together
-                pass
-        for root in dict.fromkeys(roots):
-            for f in sorted(root.rglob("*.py")):
-                h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())
+        for name, path in code_files():
+            h.update(name.encode() + b"\0" + path.read_bytes())
         _CODE_VERSION.append(h.hexdigest()[:12])
     return _CODE_VERSION[0]
+
+
+def code_files() -> list[tuple[str, Path]]:
+    """The source files :func:`code_version` hashes, as (name within its package, path)."""
+    import robench
+
+    core = Path(robench.__file__).resolve().parent
+    roots = [core]
+    for sub in ("methods", "tasks"):
+        try:
+            module = __import__(f"robench.{sub}", fromlist=["_"])
+            roots.append(Path(module.__file__).resolve().parent)
+        except ImportError:  # pragma: no cover - always installed together
+            pass
+    files = []
+    for root in dict.fromkeys(roots):
+        for f in sorted(root.rglob("*.py")):
+            name = f.relative_to(root).as_posix()
+            if not (root == core and name in PRESENTATION_MODULES):
+                files.append((name, f))
+    return files
 
 
 def provenance() -> dict[str, Any]:

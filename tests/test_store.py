@@ -309,3 +309,13 @@ def test_a_file_that_is_not_a_policy_is_one_line(tmp_path):
     (tmp_path / "junk.npz").write_bytes(b"not a zip at all")
     result = CliRunner().invoke(app, ["export", str(tmp_path / "junk.npz"), "--sb3", "x.zip"])
     assert result.exit_code == 2 and "not a robench policy file" in result.output
+
+
+def test_code_version_covers_what_computes_results_only():
+    """A report or CLI change makes no trial stale; a change to the core, a method or a task
+    does."""
+    from robench.trial import code_files
+
+    names = {name for name, _ in code_files()}
+    assert {"ppo/trainer.py", "stepping.py", "evaluate.py", "uor.py", "mujoco_batch.py"} <= names
+    assert not names & {"report.py", "plots.py", "cli.py", "aggregate.py", "report_render.py"}
