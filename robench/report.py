@@ -17,24 +17,38 @@ Rendering lives in :mod:`robench.report_render`; figures in :mod:`robench.plots`
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from robench import metrics
+from robench._typing import short
 from robench.registry import did_you_mean
 from robench.store import load_trials
 from robench.task import IN_RANGE, OUT_OF_RANGE
 
 __all__ = [
     "METHOD_LABELS",
+    "References",
     "Report",
     "ReportError",
+    "aggregate_profiles",
+    "aggregate_scores",
     "build_report",
+    "normalisation_sentence",
     "paper_tables",
+    "parse_reference_options",
+    "parse_report_block",
+    "random_policy_returns",
+    "random_reference_returns",
+    "suite_references",
     "test_set_view",
     "trial_scores",
 ]
@@ -257,7 +271,14 @@ def _select_k(available: list[float], wanted: float) -> float:
 class Report:
     """Tidy results: ``table`` (task, method, train_k, metric, mean, std, n, planned, failed,
     test_set) and ``stats`` (task, method, metric, iqm, ci_low, ci_high, p_improve, test_set).
-    ``test_sets`` lists the sets reported, the paper's (``in-range``) first."""
+    ``test_sets`` lists the sets reported, the paper's (``in-range``) first.
+
+    The statistics across tasks: ``aggregate`` (test_set, metric and the columns of
+    :func:`robench.aggregate.aggregate_table` against DR-G), ``references`` (test_set, metric,
+    task, low, low_source, high, high_source, used), ``normalised`` (one row per trial, test
+    set and metric: its ``value`` and normalised ``score``), ``aggregate_info`` (the
+    normalisation sentence, bootstrap reps and seed, the random policy's protocol) and
+    ``aggregate_notes`` (what was left out of them, and why)."""
 
     table: pd.DataFrame
     stats: pd.DataFrame
@@ -268,6 +289,11 @@ class Report:
     methods: list[str]
     notes: list[str] = field(default_factory=list)
     test_sets: list[str] = field(default_factory=lambda: [IN_RANGE])
+    aggregate: pd.DataFrame = field(default_factory=pd.DataFrame)
+    references: pd.DataFrame = field(default_factory=pd.DataFrame)
+    normalised: pd.DataFrame = field(default_factory=pd.DataFrame)
+    aggregate_info: dict[str, Any] = field(default_factory=dict)
+    aggregate_notes: list[str] = field(default_factory=list)
 
     def _in(self, frame: pd.DataFrame, test_set: str | None) -> pd.DataFrame:
         name = self.test_sets[0] if test_set is None else test_set
@@ -295,6 +321,9 @@ class Report:
             table=self._in(self.table, name),
             stats=self._in(self.stats, name),
             scores=self._in(self.scores, name),
+            aggregate=self._in(self.aggregate, name),
+            references=self._in(self.references, name),
+            normalised=self._in(self.normalised, name),
             test_sets=[name],
         )
 
@@ -311,6 +340,9 @@ def build_report(
     seed: int = 0,
     n_resamples: int = 2000,
     test_set: str | None = None,
+    *,
+    aggregate: bool = True,
+    references: References | None = None,
 ) -> Report:
     """Tables and statistics of a store (see the module docstring for the matching rule).
 
@@ -320,11 +352,18 @@ def build_report(
         ks: Extra E_k metrics to report.
         seed: Seed of the bootstrap (reproducible CIs; each test set's bootstrap starts from
             it, so a set's statistics do not depend on which other sets are reported).
-        n_resamples: Bootstrap replicates.
+        n_resamples: Bootstrap replicates (per task and across tasks).
         test_set: Report this test set only; None: every set the finished trials have.
+        aggregate: Also compute the statistics across tasks (normalised scores, IQM, mean,
+            P(improvement over DR-G)); a ``random`` reference runs a random policy on each
+            task's test sets once and caches its returns in ``<suite>/references.json``.
+        references: The references that normalise the scores, over the suite file's
+            ``report:`` block (:func:`suite_references`), over the defaults (``random`` = 0,
+            ``dr-g`` = 1).
 
     Raises:
-        ReportError: nothing to report, or no trial has ``test_set`` (code 2).
+        ReportError: nothing to report, or no trial has ``test_set``, or the references
+            name a method or task the report lacks or are equal (code 2).
     """
     scores, planned, notes = trial_scores(root, suite, ks)
     test_sets = _ordered(scores["test_set"], TEST_SET_ORDER)
@@ -362,7 +401,7 @@ def build_report(
             f"{failed} failed and {missing} missing or incomplete trial(s) of "
             f"{len(planned)} planned are left out of every mean (n shows what counts)."
         )
-    return Report(
+    report = Report(
         table,
         pd.DataFrame(stat_rows),
         scores,
@@ -373,6 +412,76 @@ def build_report(
         notes,
         test_sets,
     )
+    if aggregate:
+        _add_aggregates(report, root, specs, references, seed, n_resamples)
+    return report
+
+
+def _add_aggregates(
+    report: Report,
+    root: str | Path,
+    specs: dict[str, tuple[float | None, float]],
+    references: References | None,
+    seed: int,
+    reps: int,
+) -> None:
+    """Fill in the report's statistics across tasks (see :class:`Report`)."""
+    suite = str(report.planned["suite"].iloc[0])
+    root = Path(root)
+    if (root / "suite.json").exists():  # given the suite's own folder
+        root = root.parent
+    from_suite, notes = suite_references(root, suite)
+    refs = (references or References()).over(from_suite)
+    _check_references(refs, report.tasks, report.methods)
+    report.aggregate_notes = notes
+    info: dict[str, Any] = {
+        "normalisation": normalisation_sentence(refs, report.tasks),
+        "reference": BASELINE,
+        "reps": reps,
+        "seed": seed,
+        "confidence": 0.95,
+    }
+    report.aggregate_info = info
+    if BASELINE not in report.methods:
+        notes.append(
+            "no DR-G trials: the statistics across tasks (probability of improvement over "
+            "DR-G) are left out."
+        )
+        return
+    evaluations, eval_notes = _evaluations(report.planned)
+    notes += eval_notes
+    wanted = {
+        (task, test_set): evaluations[task]
+        for task in report.tasks
+        if task in evaluations and RANDOM in refs.for_task(task).values()
+        for test_set in report.test_sets
+        if ((report.scores.task == task) & (report.scores.test_set == test_set)).any()
+    }
+    random_returns: dict[tuple[str, str], np.ndarray] = {}
+    if wanted:
+        random_returns, cache = random_reference_returns(root / suite, wanted)
+        protocols = {(e.test_size, e.episodes, e.seed) for e in evaluations.values()}
+        info["random"] = {
+            **cache,
+            "protocol": [
+                {"test_size": n, "episodes": e, "seed": s} for n, e, s in sorted(protocols)
+            ],
+        }
+        if "unwritable" in cache:
+            notes.append(f"the random policy's returns could not be cached ({cache['unwritable']})")
+    agg, refs_frame, normalised, left_out = _aggregates(
+        report.table,
+        report.scores,
+        specs,
+        refs,
+        random_returns,
+        report.tasks,
+        report.methods,
+        reps,
+        seed,
+    )
+    report.aggregate, report.references, report.normalised = agg, refs_frame, normalised
+    notes += left_out
 
 
 def _tables(
@@ -496,3 +605,651 @@ def rank_agreement(report: Report, metric: str) -> dict[str, float]:
             tau = kendalltau(ours[common].to_numpy(), theirs[common].to_numpy()).statistic
             out[task] = float(tau)
     return out
+
+
+# --- aggregate statistics across tasks (issue 15) ------------------------------------------
+RANDOM = "random"
+"""The reference ``random``: a policy acting uniformly at random, on the trial's test set."""
+REFERENCE_KEYS = ("low", "high")
+DEFAULT_REFERENCES = {"low": RANDOM, "high": BASELINE}
+REFERENCES_FILE = "references.json"
+"""The random policy's test returns, cached per task and test set in the suite's store folder."""
+_RANDOM_TAG = 0x52414E44  # "RAND": the random policy's action stream, apart from every other
+
+RefValue = str | float
+
+
+@dataclass(frozen=True)
+class References:
+    """The two fixed references that normalise each task's scores to ``(x − low) / (high −
+    low)``. A reference is ``random`` (a uniform-random policy's score on the task's test set,
+    measured once and cached), a method name (that method's mean over seeds in this report, on
+    the same task, test set and metric) or a number (the same for every test set and metric).
+    None: not given (the defaults are ``random`` and ``dr-g``)."""
+
+    low: RefValue | None = None
+    """Score mapped to 0 on every task."""
+    high: RefValue | None = None
+    """Score mapped to 1 on every task."""
+    tasks: dict[str, dict[str, RefValue]] = field(default_factory=dict)
+    """Per task: ``{"low": …, "high": …}``, over ``low`` and ``high``."""
+
+    def over(self, base: References) -> References:
+        """These references where given, ``base``'s elsewhere (the CLI's over the suite's)."""
+        tasks = {t: dict(v) for t, v in base.tasks.items()}
+        for task, values in self.tasks.items():
+            tasks.setdefault(task, {}).update(values)
+        return References(
+            self.low if self.low is not None else base.low,
+            self.high if self.high is not None else base.high,
+            tasks,
+        )
+
+    def for_task(self, task: str) -> dict[str, RefValue]:
+        """``{"low": …, "high": …}`` of one task, defaults filled in."""
+        out = {k: v for k, v in DEFAULT_REFERENCES.items()}
+        out.update({k: v for k, v in (("low", self.low), ("high", self.high)) if v is not None})
+        out.update(self.tasks.get(task, {}))
+        return out
+
+
+def _reference_value(value: Any, where: str) -> RefValue:
+    """A reference as written (YAML value or CLI text): a finite number, or a name."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ReportError(
+            f"{where}: must be 'random', a method name or a number, got {short(value)}", code=2
+        )
+    if isinstance(value, str):
+        text = value.strip()
+        try:
+            value = float(text)
+        except ValueError:
+            if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_.-]*", text):
+                raise ReportError(
+                    f"{where}: must be 'random', a method name or a number, got {short(value)}",
+                    code=2,
+                ) from None
+            return text
+    value = float(value)
+    if not math.isfinite(value):
+        raise ReportError(f"{where}: must be a finite number, got {value}", code=2)
+    return value
+
+
+def _check_pair(refs: dict[str, RefValue], where: str) -> None:
+    low, high = refs.get("low"), refs.get("high")
+    if low is None or high is None:
+        return
+    if low == high:
+        raise ReportError(
+            f"{where}: the low and high references are the same ({low!r}), so every normalised "
+            "score would divide by zero; choose two different references",
+            code=2,
+        )
+    if isinstance(low, float) and isinstance(high, float) and high < low:
+        raise ReportError(
+            f"{where}: the high reference ({high:g}) must be above the low one ({low:g})", code=2
+        )
+
+
+def _keys(data: Any, allowed: tuple[str, ...], where: str) -> dict:
+    if not isinstance(data, dict):
+        raise ReportError(
+            f"{where}: must be a mapping with keys {', '.join(allowed)}, got {short(data)}", code=2
+        )
+    for key in data:
+        if key not in allowed:
+            raise ReportError(
+                f"{where}: unknown key {short(key)}{did_you_mean(str(key), allowed)}", code=2
+            )
+    return data
+
+
+def parse_report_block(data: Any, where: str = "report") -> References:
+    """A suite's ``report:`` block: the references that normalise the aggregate statistics.
+
+    ```yaml
+    report:
+      references:
+        low: random              # default: random
+        high: dr-g               # default: dr-g
+        tasks:
+          reacher: {low: -45.0}  # one task's own (a number, 'random' or a method)
+    ```
+
+    Raises:
+        ReportError: (code 2) one line naming the YAML path, e.g.
+            ``report.references.hihg: unknown key 'hihg'; did you mean 'high'?``.
+    """
+    if data is None:
+        return References()
+    block = _keys(data, ("references",), where)
+    refs = block.get("references")
+    if refs is None:
+        return References()
+    where = f"{where}.references"
+    refs = _keys(refs, ("low", "high", "tasks"), where)
+    values = {
+        k: _reference_value(refs[k], f"{where}.{k}")
+        for k in REFERENCE_KEYS
+        if refs.get(k) is not None
+    }
+    _check_pair(values, where)
+    tasks: dict[str, dict[str, RefValue]] = {}
+    per_task = refs.get("tasks") or {}
+    if not isinstance(per_task, dict):
+        raise ReportError(
+            f"{where}.tasks: must map task names to {{low: …, high: …}}, got {short(per_task)}",
+            code=2,
+        )
+    for task, entry in per_task.items():
+        w = f"{where}.tasks.{task}"
+        entry = _keys(entry, REFERENCE_KEYS, w)
+        tasks[str(task)] = {k: _reference_value(v, f"{w}.{k}") for k, v in entry.items()}
+        _check_pair({**values, **tasks[str(task)]}, w)
+    return References(values.get("low"), values.get("high"), tasks)
+
+
+def parse_reference_options(texts: Sequence[str]) -> References:
+    """The report's ``--ref`` options: comma-separated ``[TASK:]low|high=VALUE`` items, e.g.
+    ``low=random,high=dr-g`` or ``hopper:low=-20``; a later item wins.
+
+    Raises:
+        ReportError: (code 2) naming the item and what is allowed.
+    """
+    low = high = None
+    tasks: dict[str, dict[str, RefValue]] = {}
+    for text in texts:
+        for item in text.split(","):
+            item = item.strip()
+            key, sep, value = item.partition("=")
+            task, colon, key = key.strip().rpartition(":")
+            where = f"--ref {item}"
+            if not sep or not value.strip() or key not in REFERENCE_KEYS or (colon and not task):
+                raise ReportError(
+                    f"--ref: expected [TASK:]low=VALUE or [TASK:]high=VALUE (VALUE: random, a "
+                    f"method name or a number), got {item!r}"
+                    + (
+                        did_you_mean(key, REFERENCE_KEYS)
+                        if sep and key not in REFERENCE_KEYS
+                        else ""
+                    ),
+                    code=2,
+                )
+            ref = _reference_value(value, where)
+            if task:
+                tasks.setdefault(task.strip(), {})[key] = ref
+            elif key == "low":
+                low = ref
+            else:
+                high = ref
+    refs = References(low, high, tasks)
+    _check_pair({"low": low, "high": high}, "--ref")
+    for task in tasks:
+        _check_pair(refs.for_task(task) | tasks[task], f"--ref {task}")
+    return refs
+
+
+def random_policy_returns(
+    task,
+    params_list: Sequence[dict[str, float]],
+    episodes: int = 1,
+    seed: int = 0,
+    num_envs: int = 8,
+) -> np.ndarray:
+    """Test returns of a policy that acts uniformly at random in the action box.
+
+    The episodes are the trials' own (:func:`robench.evaluate.evaluate`): each test
+    environment ``episodes`` times, from the same seeded initial states, on the same stepper.
+    Episode ``e``'s actions come from its own generator, seeded by ``[seed, e, "RAND"]``, so
+    the returns depend on the seed alone, not on ``num_envs``.
+
+    Returns:
+        ``(len(params_list) * episodes,)`` returns, environment by environment.
+    """
+    from robench.evaluate import _episode_seeds
+    from robench.stepping import make_stepper
+
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    plan = [p for p in params_list for _ in range(episodes)]
+    if not plan:
+        raise ValueError("random_policy_returns: no test environments")
+    reset_seeds = _episode_seeds(seed, len(params_list), episodes)
+    stepper = make_stepper(task, max(1, min(num_envs, len(plan))))
+    try:
+        low = np.asarray(stepper.action_space.low, dtype=np.float64)
+        high = np.asarray(stepper.action_space.high, dtype=np.float64)
+        returns = np.zeros(len(plan))
+        rngs: list[np.random.Generator | None] = [None] * len(plan)
+        episode = np.full(stepper.n, -1)
+        steps = np.zeros(stepper.n, dtype=np.int64)
+        started = 0
+
+        def start(slot: int) -> bool:
+            nonlocal started
+            if started >= len(plan):
+                return False
+            stepper.reset(slot, int(reset_seeds[started]), plan[started])
+            rngs[started] = np.random.default_rng([seed, started, _RANDOM_TAG])
+            episode[slot], steps[slot] = started, 0
+            started += 1
+            return True
+
+        active = [s for s in range(stepper.n) if start(s)]
+        while active:
+            actions = np.stack([rngs[episode[s]].uniform(low, high) for s in active])
+            _, rewards, terminated = stepper.step(active, actions)
+            still = []
+            for j, s in enumerate(active):
+                e = episode[s]
+                returns[e] += rewards[j]
+                steps[s] += 1
+                if terminated[j] or steps[s] >= task.max_episode_steps:
+                    rngs[e] = None
+                    if start(s):
+                        still.append(s)
+                else:
+                    still.append(s)
+            active = still
+    finally:
+        stepper.close()
+    return returns
+
+
+def _random_spec(task, test_set: str, evaluation) -> dict[str, Any]:
+    """What the random policy's returns depend on: the cache is valid while this is equal."""
+    return {
+        "policy": "uniform-random",
+        "task": task.id,
+        "test_set": test_set,
+        "test_size": evaluation.test_size,
+        "episodes": evaluation.episodes,
+        "seed": evaluation.seed,
+        "action_stream": [evaluation.seed, "episode", _RANDOM_TAG],
+    }
+
+
+def random_reference_returns(
+    suite_dir: str | Path, wanted: dict[tuple[str, str], Any]
+) -> tuple[dict[tuple[str, str], np.ndarray], dict[str, Any]]:
+    """The random policy's test returns per ``(task, test set)``, from the suite's
+    ``references.json`` where its spec matches, measured (and written there) where not.
+
+    Args:
+        suite_dir: The suite's store folder.
+        wanted: ``(task name, test set) → EvalConfig`` of the trials (test size, episodes, seed).
+
+    Returns:
+        ``(returns, info)``: ``info`` says which were ``measured`` and which ``cached``, the
+        ``path``, and ``unwritable`` when the cache could not be written.
+    """
+    import json
+    import time
+
+    from robench import __version__
+    from robench.api import make_task
+    from robench.evaluate import test_set_params
+    from robench.trial import code_version, write_atomic
+
+    path = Path(suite_dir) / REFERENCES_FILE
+    try:
+        cache = json.loads(path.read_text())
+        entries = cache["entries"] if isinstance(cache.get("entries"), dict) else {}
+    except (OSError, ValueError, AttributeError, KeyError):
+        entries = {}
+    out: dict[tuple[str, str], np.ndarray] = {}
+    info: dict[str, Any] = {"path": str(path), "measured": [], "cached": []}
+    for (task_name, test_set), evaluation in sorted(wanted.items()):
+        task = make_task(task_name)
+        spec = _random_spec(task, test_set, evaluation)
+        key = f"{task_name}/{test_set}"
+        entry = entries.get(key)
+        if isinstance(entry, dict) and entry.get("spec") == spec:
+            returns = np.asarray(entry.get("returns", []), dtype=np.float64)
+            if returns.size == spec["test_size"] * spec["episodes"] and np.isfinite(returns).all():
+                out[(task_name, test_set)] = returns
+                info["cached"].append(key)
+                continue
+        t0 = time.perf_counter()
+        params = test_set_params(task, test_set, evaluation.test_size, evaluation.seed)
+        returns = random_policy_returns(task, params, evaluation.episodes, evaluation.seed)
+        entries[key] = {
+            "spec": spec,
+            "mean": float(returns.mean()),
+            "returns": returns.tolist(),
+            "provenance": {
+                "robench": __version__,
+                "code_version": code_version(),
+                "seconds": round(time.perf_counter() - t0, 3),
+                "date": pd.Timestamp.now(tz="UTC").isoformat(timespec="seconds"),
+            },
+        }
+        out[(task_name, test_set)] = returns
+        info["measured"].append(key)
+    if info["measured"]:
+        text = json.dumps({"format": 1, "entries": entries}, indent=1, sort_keys=True) + "\n"
+        try:
+            write_atomic(path, text)
+        except OSError as exc:
+            info["unwritable"] = f"{path}: {exc.strerror or exc}"
+    return out, info
+
+
+def _evaluations(planned: pd.DataFrame) -> tuple[dict[str, Any], list[str]]:
+    """Per task, the test protocol (EvalConfig) of its finished trials, from their trial.json;
+    a note where a task's trials disagree (the most common one is used)."""
+    import json
+
+    from robench.trial import EvalConfig
+
+    names = ("test_size", "episodes", "seed")
+    seen: dict[str, dict[tuple, int]] = {}
+    for r in planned[planned["status"] == "done"].itertuples():
+        try:
+            spec = json.loads((Path(r.path) / "trial.json").read_text()).get("spec", {})
+            ev = spec.get("evaluation") or {}
+        except (OSError, ValueError, AttributeError):
+            ev = {}
+        ev = ev if isinstance(ev, dict) else {}
+        key = tuple(ev.get(n, getattr(EvalConfig, n)) for n in names)
+        counts = seen.setdefault(r.task, {})
+        counts[key] = counts.get(key, 0) + 1
+    out, notes = {}, []
+    for task, counts in seen.items():
+        key = max(counts, key=lambda k: (counts[k], k))
+        if len(counts) > 1:
+            notes.append(
+                f"the trials of {task} were tested on {len(counts)} protocols; the random "
+                f"policy is measured on the most common (test size {key[0]}, {key[1]} "
+                f"episode(s), seed {key[2]})"
+            )
+        out[task] = EvalConfig(**dict(zip(names, key)))
+    return out, notes
+
+
+def suite_references(root: str | Path, suite: str) -> tuple[References, list[str]]:
+    """The ``report:`` block of the suite YAML a store was run from (the manifest's
+    ``source``, relative to the working directory or to a folder above the store), and notes
+    when the file cannot be found or read (the defaults then apply).
+
+    Raises:
+        ReportError: (code 2) a malformed ``report:`` block, naming the file and the key.
+    """
+    from robench.store import read_manifest
+    from robench.suite import SuiteError, _load_with_includes
+
+    manifest = read_manifest(Path(root) / suite) or {}
+    source = manifest.get("source")
+    if not isinstance(source, str) or not source:
+        return References(), []
+    candidates = [Path(source)]
+    if not Path(source).is_absolute():
+        candidates += [p / source for p in (Path(root) / suite).resolve().parents]
+    path = next((p for p in candidates if p.is_file()), None)
+    if path is None:
+        return References(), [
+            f"the suite file {source} is not found, so its report: block (if any) is not read"
+        ]
+    try:
+        data = _load_with_includes(path)
+    except SuiteError as exc:
+        return References(), [f"the suite file could not be read ({exc}); default references"]
+    try:
+        return parse_report_block(data.get("report")), []
+    except ReportError as exc:
+        raise ReportError(f"{path}: {exc}", code=2) from None
+
+
+def _reference_text(value: RefValue) -> str:
+    if value == RANDOM:
+        return "random policy"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return f"{METHOD_LABELS.get(value, value)} mean"
+
+
+def normalisation_sentence(refs: References, tasks: Sequence[str]) -> str:
+    """What a normalised score means, for the output and the figures, e.g. ``0 = random
+    policy, 1 = DR-G mean, per task and test set``."""
+    parts = []
+    for i, key in enumerate(REFERENCE_KEYS):
+        common = refs.for_task("\0")[key]
+        text = f"{i} = {_reference_text(common)}"
+        own = [
+            f"{TASK_LABELS.get(t, t)}: {_reference_text(refs.for_task(t)[key])}"
+            for t in tasks
+            if refs.for_task(t)[key] != common
+        ]
+        parts.append(text + (f" ({'; '.join(own)})" if own else ""))
+    return ", ".join(parts) + ", per task and test set"
+
+
+def _check_references(refs: References, tasks: list[str], method_names: list[str]) -> None:
+    """Every task named exists in the report, every method named has trials, low != high."""
+    for task in refs.tasks:
+        if task not in tasks:
+            raise ReportError(
+                f"references: task {task!r} is not in this report{did_you_mean(task, tasks)}",
+                code=2,
+            )
+    for task in tasks:
+        pair = refs.for_task(task)
+        for key, value in pair.items():
+            if isinstance(value, str) and value != RANDOM and value not in method_names:
+                raise ReportError(
+                    f"references: the {key} reference of {task} is {value!r}, which is neither "
+                    f"'random' nor a method of this report"
+                    f"{did_you_mean(value, [RANDOM, *method_names])}",
+                    code=2,
+                )
+        _check_pair(pair, f"references of {task}")
+
+
+def _metric_of(returns: np.ndarray, metric: str, specs) -> float:
+    return _metric_value(returns, specs[metric][0])
+
+
+def _aggregates(
+    table: pd.DataFrame,
+    scores: pd.DataFrame,
+    specs: dict[str, tuple[float | None, float]],
+    refs: References,
+    random_returns: dict[tuple[str, str], np.ndarray],
+    tasks: list[str],
+    method_names: list[str],
+    reps: int,
+    seed: int,
+) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, list[str]]:
+    """Per test set and metric: the reference values, each trial's normalised score, and
+    :func:`robench.aggregate.aggregate_table` against DR-G; with notes on what was left out."""
+    from robench import aggregate
+
+    agg_rows, ref_rows, norm_rows = [], [], []
+    left_out: dict[tuple[str, str], list[str]] = {}  # (who, why) -> ["E1 in-range", …]
+    for (test_set, metric), t in table.groupby(["test_set", "metric"], sort=False):
+        where = f"{metric} {test_set}"
+        s = scores[(scores.test_set == test_set) & (scores.metric == metric)]
+        per_method: dict[str, dict[str, np.ndarray]] = {}
+        rows_of: dict[tuple[str, str], pd.DataFrame] = {}
+        for r in t.itertuples():
+            sel = s[(s.method == r.method) & (s.task == r.task)]
+            k = r.train_k
+            sel = sel[sel["train_k"].isna()] if pd.isna(k) else sel[sel["train_k"] == k]
+            rows_of[(r.method, r.task)] = sel
+        mean_of = {(r.method, r.task): r.mean for r in t.itertuples() if r.n > 0}
+        used_tasks = []
+        for task in tasks:
+            pair = refs.for_task(task)
+            values, sources = {}, {}
+            for key, ref in pair.items():
+                if ref == RANDOM:
+                    returns = random_returns.get((task, test_set))
+                    values[key] = None if returns is None else _metric_of(returns, metric, specs)
+                elif isinstance(ref, str):
+                    values[key] = mean_of.get((ref, task))
+                else:
+                    values[key] = ref
+                sources[key] = _reference_text(ref)
+            ok = all(v is not None for v in values.values()) and values["high"] > values["low"]
+            if (BASELINE, task) not in mean_of:
+                ok = False
+                left_out.setdefault((TASK_LABELS.get(task, task), "no DR-G trial"), []).append(
+                    where
+                )
+            elif not all(v is not None for v in values.values()):
+                missing = [sources[k] for k, v in values.items() if v is None]
+                why = f"no {' or '.join(missing)} score"
+                left_out.setdefault((TASK_LABELS.get(task, task), why), []).append(where)
+            elif not ok:
+                why = (
+                    f"its high reference ({sources['high']}, {values['high']:.4g}) is not above "
+                    f"its low one ({sources['low']}, {values['low']:.4g})"
+                )
+                left_out.setdefault((TASK_LABELS.get(task, task), why), []).append(where)
+            ref_rows.append(
+                {
+                    "test_set": test_set,
+                    "metric": metric,
+                    "task": task,
+                    "low": np.nan if values["low"] is None else values["low"],
+                    "low_source": sources["low"],
+                    "high": np.nan if values["high"] is None else values["high"],
+                    "high_source": sources["high"],
+                    "used": ok,
+                }
+            )
+            if not ok:
+                continue
+            used_tasks.append(task)
+            lo, hi = values["low"], values["high"]
+            for method in method_names:
+                sel = rows_of.get((method, task))
+                if sel is None or sel.empty:
+                    continue
+                normalised = aggregate.normalize_scores(
+                    {task: sel["value"].to_numpy()}, {task: lo}, {task: hi}
+                )[task]
+                per_method.setdefault(method, {})[task] = normalised
+                for row, score in zip(sel.itertuples(), normalised):
+                    norm_rows.append(
+                        {
+                            "test_set": test_set,
+                            "metric": metric,
+                            "task": task,
+                            "method": method,
+                            "train_k": row.train_k,
+                            "seed": row.seed,
+                            "trial_id": row.trial_id,
+                            "value": row.value,
+                            "score": float(score),
+                        }
+                    )
+        if not used_tasks:
+            continue
+        complete = {}
+        for method in method_names:
+            have = per_method.get(method, {})
+            missing = [TASK_LABELS.get(x, x) for x in used_tasks if x not in have]
+            if not have:
+                continue
+            if missing:
+                label = METHOD_LABELS.get(method, method)
+                why = f"no finished trial on {', '.join(missing)}"
+                left_out.setdefault((label, why), []).append(where)
+            else:
+                complete[method] = have
+        if BASELINE not in complete:
+            continue
+        table_ = aggregate.aggregate_table(complete, BASELINE, reps=reps, seed=seed)
+        for row in table_.to_dict("records"):
+            agg_rows.append({"test_set": test_set, "metric": metric, **row})
+    notes = [
+        f"{who} is left out of the aggregate of {_places(places)}: {why}."
+        for (who, why), places in left_out.items()
+    ]
+    return (
+        pd.DataFrame(agg_rows, columns=["test_set", "metric", *aggregate.TABLE_COLUMNS]),
+        pd.DataFrame(ref_rows, columns=REFERENCE_COLUMNS),
+        pd.DataFrame(norm_rows, columns=NORMALISED_COLUMNS),
+        notes,
+    )
+
+
+REFERENCE_COLUMNS = [
+    "test_set",
+    "metric",
+    "task",
+    "low",
+    "low_source",
+    "high",
+    "high_source",
+    "used",
+]
+NORMALISED_COLUMNS = [
+    "test_set",
+    "metric",
+    "task",
+    "method",
+    "train_k",
+    "seed",
+    "trial_id",
+    "value",
+    "score",
+]
+
+
+def _places(places: list[str]) -> str:
+    """``E0, E1 in-range; E1 out-of-range`` from ``["E0 in-range", "E1 in-range", …]``."""
+    by_set: dict[str, list[str]] = {}
+    for p in places:
+        metric, test_set = p.split(" ", 1)
+        by_set.setdefault(test_set, []).append(metric)
+    return "; ".join(f"{', '.join(m)} ({s})" for s, m in by_set.items())
+
+
+def aggregate_scores(
+    report: Report, test_set: str, metric: str
+) -> dict[str, dict[str, np.ndarray]]:
+    """The normalised scores behind one aggregate table: method → task → ``(runs,)``, the
+    methods of ``report.aggregate`` for that test set and metric (those on every task), in
+    its order."""
+    agg = report.aggregate
+    if agg.empty:
+        return {}
+    kept = agg[(agg.test_set == test_set) & (agg.metric == metric)]["method"].tolist()
+    n = report.normalised
+    n = n[(n.test_set == test_set) & (n.metric == metric)]
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for method in kept:
+        rows = n[n.method == method]
+        out[method] = {
+            task: rows.loc[rows.task == task, "score"].to_numpy()
+            for task in report.tasks
+            if (rows.task == task).any()
+        }
+    return out
+
+
+def aggregate_profiles(
+    report: Report, test_set: str, metric: str, points: int = 101
+) -> tuple[np.ndarray, dict[str, Any]]:
+    """Performance profiles with pointwise bootstrap bands for one aggregate table: ``(taus,
+    method → Estimate)``; the thresholds span [min(0, lowest score), max(1.5, highest)].
+    Each method draws from its own stream of the report's seed."""
+    from robench import aggregate
+
+    scores = aggregate_scores(report, test_set, metric)
+    if not scores:
+        return np.zeros(0), {}
+    values = np.concatenate([a for s in scores.values() for a in s.values()])
+    taus = np.linspace(min(0.0, float(values.min())), max(1.5, float(values.max())), points)
+    info = report.aggregate_info
+    seed, reps = int(info.get("seed", 0)), int(info.get("reps", 2000))
+    profiles = {
+        method: aggregate.performance_profile_interval(
+            s, taus, reps=reps, seed=aggregate._stream(seed, "profile", method)
+        )
+        for method, s in scores.items()
+    }
+    return taus, profiles
