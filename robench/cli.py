@@ -468,7 +468,9 @@ def report_command(
     suite: str | None = typer.Option(None, help="Report one suite of the store."),
     fmt: ReportFormat = typer.Option(ReportFormat.rich, "--format", help="rich, md, latex, csv."),
     out: Path | None = typer.Option(
-        None, help="Write report.md, tables.csv, stats.csv and the figures (PNG) here."
+        None,
+        help="Write report.md, tables.csv, stats.csv, aggregate.csv, references.csv and the "
+        "figures (PNG) here.",
     ),
     k: str | None = typer.Option(None, "--k", help="Extra E_k tables, e.g. --k 2,5."),
     paper: bool = typer.Option(False, "--paper", help="Show the published values and Kendall τ."),
@@ -479,10 +481,23 @@ def report_command(
         help="Report one test set (in-range, out-of-range, …); default: every set the trials "
         "were evaluated on, one after another.",
     ),
+    ref: list[str] = typer.Option(
+        [],
+        "--ref",
+        help="References of the statistics across tasks, [TASK:]low|high=VALUE (VALUE: random, "
+        "a method or a number), e.g. --ref low=random,high=dr-g --ref reacher:low=-45; over the "
+        "suite's report: block. Default: 0 = random policy, 1 = DR-G mean.",
+    ),
+    aggregate: bool = typer.Option(
+        True,
+        "--aggregate/--no-aggregate",
+        help="The statistics across tasks (normalised IQM, mean, P(>DR-G), profiles).",
+    ),
 ) -> None:
     """The paper's tables (E0, E1, E21, worst-10%; mean ± std over seeds) with IQM, bootstrap
-    CIs and P(improvement over DR-G), and its figures with --out; each per test set."""
-    from robench.report import ReportError, build_report
+    CIs and P(improvement over DR-G), the same across tasks on normalised scores, and the
+    figures with --out; each per test set."""
+    from robench.report import ReportError, build_report, parse_reference_options
     from robench.report_render import (
         render_latex,
         render_markdown,
@@ -498,7 +513,16 @@ def report_command(
     if any(x < 0 for x in ks):
         _fail(f"--k: k must be >= 0, got {k}")
     try:
-        report = build_report(results, suite, ks, seed=seed, test_set=test_set)
+        references = parse_reference_options(ref)
+        report = build_report(
+            results,
+            suite,
+            ks,
+            seed=seed,
+            test_set=test_set,
+            aggregate=aggregate,
+            references=references,
+        )
     except ReportError as exc:
         _fail(str(exc), code=exc.code)
     if fmt is ReportFormat.rich:

@@ -23,6 +23,8 @@ from robench.task import IN_RANGE, OUT_OF_RANGE
 __all__ = [
     "METRIC_TITLES",
     "TEST_SET_TITLES",
+    "aggregate_explanation",
+    "aggregate_markdown",
     "cell_text",
     "render_latex",
     "render_markdown",
@@ -179,6 +181,146 @@ def _render_rich_one(report: Report, console, with_paper: bool) -> None:
     for row in body:
         table.add_row(*row)
     console.print(table)
+    _render_rich_aggregate(report, console)
+
+
+def _render_rich_aggregate(report: Report, console) -> None:
+    """The statistics across tasks of one test set: what they are, the references, a table
+    per metric."""
+    from rich import box
+    from rich.markup import escape
+    from rich.table import Table
+
+    if report.aggregate.empty:
+        return
+    console.print()
+    console.print(f"[bold]Across tasks[/] ({escape(report.test_sets[0])})")
+    console.print(escape(aggregate_explanation(report)), highlight=False)
+    header, body = _reference_rows(report)
+    table = Table(
+        title="References per task (score mapped to 0 → score mapped to 1)",
+        title_justify="left",
+        box=box.SIMPLE_HEAD,
+        show_edge=False,
+        pad_edge=False,
+        collapse_padding=True,
+    )
+    for i, h in enumerate(header):
+        table.add_column(h, justify="left" if i == 0 else "right", overflow="fold")
+    for row in body:
+        table.add_row(*row)
+    console.print()
+    console.print(table)
+    for metric in _aggregate_metrics(report):
+        header, body = _aggregate_rows(report, metric)
+        table = Table(
+            title=_aggregate_title(report, metric),
+            title_justify="left",
+            box=box.SIMPLE_HEAD,
+            show_edge=False,
+            pad_edge=False,
+            collapse_padding=True,
+        )
+        for i, h in enumerate(header):  # an interval never breaks: 75 columns in all
+            table.add_column(h, justify="left" if i == 0 else "right", no_wrap=True)
+        for row in body:
+            table.add_row(*row)
+        console.print()
+        console.print(table)
+    for note in report.aggregate_notes:
+        console.print(f"[yellow]note:[/] {escape(note)}", highlight=False)
+
+
+AGGREGATE_TITLES = {
+    "E0": "E_0 (UOR at k = 0)",
+    "E1": "E_1 (UOR at k = 1)",
+    "E21": "E_21 (UOR at k = 21)",
+    "worst10": "worst 10% (UOR at k = 21)",
+}
+
+
+def _aggregate_metrics(report: Report) -> list[str]:
+    present = set(report.aggregate["metric"])
+    return [m for m in report.metrics if m in present]
+
+
+def _aggregate_title(report: Report, metric: str) -> str:
+    name = AGGREGATE_TITLES.get(metric, f"{metric} (UOR at the closest k)")
+    a = report.aggregate[report.aggregate.metric == metric]
+    tasks = int(a["n_tasks"].max())
+    return f"Across tasks: {name}, {tasks} task{'s' if tasks != 1 else ''}"
+
+
+def aggregate_explanation(report: Report) -> str:
+    """What the statistics across tasks are, in words: the normalisation, the estimators, the
+    bootstrap and where the random policy's returns come from."""
+    info = report.aggregate_info
+    pct = f"{info.get('confidence', 0.95):.0%}"
+    text = (
+        f"Scores normalised per task: {info['normalisation']}. IQM and mean over every run "
+        "(seed) of every task, each task weighing the same; P(>DR-G): the probability that a "
+        "run of the method scores above a run of DR-G, averaged over tasks. "
+        f"{pct} stratified-bootstrap CIs ({info['reps']} reps, seed {info['seed']}; seeds "
+        "resampled within each task)."
+    )
+    random = info.get("random")
+    if random:
+        protocol = "; ".join(
+            f"{p['test_size']} test environments × {p['episodes']} episode(s), seed {p['seed']}"
+            for p in random["protocol"]
+        )
+        how = "measured now and cached in" if random["measured"] else "read from"
+        text += (
+            " Random policy: uniform actions on the trials' own test environments and initial "
+            f"states ({protocol}), scored on each metric; {how} {random['path']}."
+        )
+    return text
+
+
+def _fmt_ref(x: float) -> str:
+    return "–" if math.isnan(x) else f"{x:.0f}" if abs(x) >= 100 else f"{x:.3g}"
+
+
+def _fmt_ci(point: float, lo: float, hi: float) -> str:
+    if any(isinstance(x, float) and math.isnan(x) for x in (point, lo, hi)):
+        return "–"
+    return f"{point:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def _aggregate_rows(report: Report, metric: str) -> tuple[list[str], list[list[str]]]:
+    header = ["method", "IQM [95% CI]", "mean [95% CI]", "P(>DR-G) [95% CI]", "tasks", "runs"]
+    a = report.aggregate[report.aggregate.metric == metric]
+    body = [
+        [
+            METHOD_LABELS.get(r.method, r.method),
+            _fmt_ci(r.iqm, r.iqm_lo, r.iqm_hi),
+            _fmt_ci(r.mean, r.mean_lo, r.mean_hi),
+            _fmt_ci(r.p_improve, r.p_lo, r.p_hi),
+            str(int(r.n_tasks)),
+            str(int(r.n_runs)),
+        ]
+        for r in a.itertuples()
+    ]
+    return header, body
+
+
+def _reference_rows(report: Report) -> tuple[list[str], list[list[str]]]:
+    metrics = _aggregate_metrics(report)
+    header = ["task", *metrics]
+    refs = report.references
+    body = []
+    for task in report.tasks:
+        row = [TASK_LABELS.get(task, task)]
+        for metric in metrics:
+            hit = refs[(refs.task == task) & (refs.metric == metric)]
+            if hit.empty:
+                row.append("")
+                continue
+            r = hit.iloc[0]
+            text = f"{_fmt_ref(r.low)} → {_fmt_ref(r.high)}"
+            row.append(text if r.used else f"({text}: left out)")
+        body.append(row)
+    return header, body
 
 
 def _md_table(header: list[str], body: list[list[str]]) -> str:
@@ -224,13 +366,45 @@ def _tables_markdown_one(report: Report, with_paper: bool, level: str) -> str:
     return "\n".join(out)
 
 
+def aggregate_markdown(report: Report, level: str = "##") -> str:
+    """The statistics across tasks as Markdown: what they are, then per test set the
+    references and one table per metric ("" when there are none)."""
+    if report.aggregate.empty:
+        return ""
+    out = [f"{level} Statistics across tasks", "", aggregate_explanation(report), ""]
+    out += [f"> {n}" for n in report.aggregate_notes] + ([""] if report.aggregate_notes else [])
+    for name in report.test_sets:
+        sub = report.for_test_set(name)
+        if sub.aggregate.empty:
+            continue
+        out += [f"{level}# {_set_title(name)[0].upper()}{_set_title(name)[1:]}", ""]
+        out += [
+            "References per task (score mapped to 0 → score mapped to 1):",
+            "",
+            _md_table(*_reference_rows(sub)),
+            "",
+        ]
+        for metric in _aggregate_metrics(sub):
+            out += [
+                f"{level}## {_aggregate_title(sub, metric)}",
+                "",
+                _md_table(*_aggregate_rows(sub, metric)),
+                "",
+            ]
+    return "\n".join(out)
+
+
 def render_markdown(report: Report, with_paper: bool = False, figures: list[str] = ()) -> str:
-    """The whole report as Markdown (best mean per column in bold)."""
+    """The whole report as Markdown (best mean per column in bold), then the statistics
+    across tasks."""
     out = ["# robench report", ""]
     out += [f"> {n}" for n in report.notes] + ([""] if report.notes else [])
     if with_paper:
         out += [f"> {PAPER_NOTE}", ""]
     out.append(tables_markdown(report, with_paper))
+    agg = aggregate_markdown(report)
+    if agg:
+        out += ["", agg]
     if figures:
         out += ["## Figures", ""]
         out += [f"![{f.rsplit('.', 1)[0]}]({f})" for f in figures]
@@ -246,6 +420,17 @@ def render_latex(report: Report) -> str:
         if headed:
             out.append(f"% {_set_title(name)}")
         out += _latex_one(sub, f" ({name})" if headed else "")
+    for name, sub in sets:
+        for metric in _aggregate_metrics(sub) if not sub.aggregate.empty else []:
+            header, body = _aggregate_rows(sub, metric)
+            out.append(f"% {_aggregate_title(sub, metric)} ({name})")
+            out.append(f"% {sub.aggregate_info['normalisation']}")
+            out.append("\\begin{tabular}{lccccc}")
+            out.append("\\hline")
+            out.append(" & ".join(h.replace("%", "\\%") for h in header) + " \\\\ \\hline")
+            for row in body:
+                out.append(" & ".join(row) + " \\\\")
+            out.append("\\hline\n\\end{tabular}\n")
     return "\n".join(out)
 
 
@@ -302,7 +487,60 @@ def write_report_files(report: Report, out, with_paper: bool = False) -> list:
                 path = out / f"{kind}-{task}{suffix}.png"
                 if fn(source, task, path):
                     figures.append(path.name)
+    figures += _aggregate_figures(report, out)
     write_atomic(out / "report.md", render_markdown(report, with_paper, figures))
     write_atomic(out / "tables.csv", tidy_csv(report))
     write_atomic(out / "stats.csv", report.stats.to_csv(index=False))
-    return [out / "report.md", out / "tables.csv", out / "stats.csv", *(out / f for f in figures)]
+    written = [out / "report.md", out / "tables.csv", out / "stats.csv"]
+    if not report.aggregate.empty:
+        info = report.aggregate_info
+        agg = report.aggregate.assign(
+            reference=info["reference"], reps=info["reps"], seed=info["seed"]
+        )
+        write_atomic(out / "aggregate.csv", agg.to_csv(index=False))
+        write_atomic(out / "references.csv", report.references.to_csv(index=False))
+        write_atomic(out / "normalised.csv", report.normalised.to_csv(index=False))
+        written += [out / "aggregate.csv", out / "references.csv", out / "normalised.csv"]
+    return [*written, *(out / f for f in figures)]
+
+
+def _aggregate_figures(report: Report, out) -> list[str]:
+    """Per test set and metric: ``profile-<metric>.png`` (performance profiles),
+    ``aggregate-<metric>.png`` (IQM and mean with their CIs) and ``improvement-<metric>.png``
+    (P(method > DR-G)); ``-<set>`` before ``.png`` for a set other than in-range."""
+    from robench import plots
+    from robench.report import aggregate_profiles
+
+    if report.aggregate.empty:
+        return []
+    info = report.aggregate_info
+    names = []
+    for (test_set, metric), table in report.aggregate.groupby(["test_set", "metric"], sort=False):
+        suffix = "" if test_set == IN_RANGE else f"-{test_set}"
+        title = f"{AGGREGATE_TITLES.get(metric, metric)}, test set {test_set}"
+        normalisation = info["normalisation"]
+        taus, profiles = aggregate_profiles(report, test_set, metric)
+        path = out / f"profile-{metric}{suffix}.png"
+        plots.plot_performance_profile(
+            {m: tuple(e) for m, e in profiles.items()},
+            taus,
+            path,
+            normalisation=normalisation.removesuffix(", per task and test set"),
+            title=f"performance profiles: {title}",
+        )
+        names.append(path.name)
+        path = out / f"aggregate-{metric}{suffix}.png"
+        plots.plot_aggregate_intervals(
+            table, path, normalisation=normalisation, title=f"across tasks: {title}"
+        )
+        names.append(path.name)
+        if len(table) > 1:
+            path = out / f"improvement-{metric}{suffix}.png"
+            plots.plot_probability_of_improvement(
+                table,
+                path,
+                reference=info["reference"],
+                title=f"P(method > DR-G): {title}",
+            )
+            names.append(path.name)
+    return names
