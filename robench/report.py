@@ -1014,7 +1014,10 @@ def normalisation_sentence(refs: References, tasks: Sequence[str]) -> str:
     policy, 1 = DR-G mean, per task and test set``."""
     parts = []
     for i, key in enumerate(REFERENCE_KEYS):
-        common = refs.for_task("\0")[key]
+        given = [refs.for_task(t)[key] for t in tasks]
+        common = refs.for_task("\0")[key]  # the default, unless most tasks have another
+        if given and given.count(common) < max(given.count(v) for v in given):
+            common = max(given, key=given.count)
         text = f"{i} = {_reference_text(common)}"
         own = [
             f"{TASK_LABELS.get(t, t)}: {_reference_text(refs.for_task(t)[key])}"
@@ -1026,24 +1029,27 @@ def normalisation_sentence(refs: References, tasks: Sequence[str]) -> str:
 
 
 def _check_references(refs: References, tasks: list[str], method_names: list[str]) -> None:
-    """Every task named exists in the report, every method named has trials, low != high."""
+    """Every task named exists in the report, every method named has trials, low != high.
+    The default DR-G may be absent (the aggregate is then left out with a note); a method
+    someone names may not."""
     for task in refs.tasks:
         if task not in tasks:
             raise ReportError(
                 f"references: task {task!r} is not in this report{did_you_mean(task, tasks)}",
                 code=2,
             )
+    named = [(key, value, "") for key, value in (("low", refs.low), ("high", refs.high))]
+    named += [(k, v, f" of {t}") for t, pair in refs.tasks.items() for k, v in pair.items()]
+    for key, value, where in named:
+        if isinstance(value, str) and value != RANDOM and value not in method_names:
+            raise ReportError(
+                f"references: the {key} reference{where} is {value!r}, which is neither "
+                f"'random' nor a method of this report"
+                f"{did_you_mean(value, [RANDOM, *method_names])}",
+                code=2,
+            )
     for task in tasks:
-        pair = refs.for_task(task)
-        for key, value in pair.items():
-            if isinstance(value, str) and value != RANDOM and value not in method_names:
-                raise ReportError(
-                    f"references: the {key} reference of {task} is {value!r}, which is neither "
-                    f"'random' nor a method of this report"
-                    f"{did_you_mean(value, [RANDOM, *method_names])}",
-                    code=2,
-                )
-        _check_pair(pair, f"references of {task}")
+        _check_pair(refs.for_task(task), f"references of {task}")
 
 
 def _metric_of(returns: np.ndarray, metric: str, specs) -> float:
@@ -1090,7 +1096,7 @@ def _aggregates(
                     values[key] = mean_of.get((ref, task))
                 else:
                     values[key] = ref
-                sources[key] = _reference_text(ref)
+                sources[key] = "fixed" if isinstance(ref, float) else _reference_text(ref)
             ok = all(v is not None for v in values.values()) and values["high"] > values["low"]
             if (BASELINE, task) not in mean_of:
                 ok = False
@@ -1102,9 +1108,12 @@ def _aggregates(
                 why = f"no {' or '.join(missing)} score"
                 left_out.setdefault((TASK_LABELS.get(task, task), why), []).append(where)
             elif not ok:
+                said = {
+                    k: f"{v:.4g}" if sources[k] == "fixed" else f"{sources[k]}, {v:.4g}"
+                    for k, v in values.items()
+                }
                 why = (
-                    f"its high reference ({sources['high']}, {values['high']:.4g}) is not above "
-                    f"its low one ({sources['low']}, {values['low']:.4g})"
+                    f"its high reference ({said['high']}) is not above its low one ({said['low']})"
                 )
                 left_out.setdefault((TASK_LABELS.get(task, task), why), []).append(where)
             ref_rows.append(

@@ -276,7 +276,8 @@ def test_report_per_test_set(sets_store, tmp_path):
     head_out = "## Test set out-of-range: each parameter uniform on two bands"
     assert head_in in md and head_out in md and md.index(head_in) < md.index(head_out)
     assert md.count("### E_1: expected worse") == 2 and md.count("#### E1") == 2
-    assert render_latex(r).count("\\begin{tabular}") == 8
+    # the 4 metric tables per set, then the statistics across tasks: one per metric and set
+    assert render_latex(r).count("\\begin{tabular}") == 8 + 8
     assert "% E_0: average return (UOR methods trained at k = 0; paper Table 3) (out-of-range)" in (
         render_latex(r)
     )
