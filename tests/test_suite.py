@@ -428,3 +428,61 @@ def test_check_reads_at_80_columns_and_warns_on_stderr(tmp_path):
     assert "epopt (hopper, half-cheetah): ε = 1 for the first 30% of the budget (≈ 15" in text
     smoke = CliRunner().invoke(app, ["check", "suites/smoke.yaml", "--no-trials"])
     assert smoke.exit_code == 0 and "methods plan different episodes" in smoke.output
+
+
+# The report: block (issue 15): how `robench report` normalises the statistics across tasks.
+# robench.suite takes it once the patch that waits for the reduced study is applied (a change
+# to suite.py changes the code version of every trial the running study starts); until then
+# these tests are skipped.
+def _takes_report_block() -> bool:
+    from robench.suite import SuiteModel
+
+    return "report" in SuiteModel.model_fields
+
+
+needs_report_block = pytest.mark.skipif(
+    not _takes_report_block(), reason="robench.suite does not take a report: block yet"
+)
+
+REPORT_MALFORMED = [
+    ("report: {refs: {}}", "report: unknown key 'refs'", "did you mean 'references'"),
+    ("report: {references: {hihg: dr-u}}", "report.references: unknown key", "'high'"),
+    ("report: {references: {high: epopd}}", "report.references.high", "did you mean 'epopt'"),
+    ("report: {references: {low: yes}}", "report.references.low", "a method name or a number"),
+    ("report: {references: {low: .nan}}", "report.references.low", "must be a finite number"),
+    ("report: {references: {low: 5, high: 1}}", "report.references", "must be above"),
+    ("report: {references: {low: dr-u, high: dr-u}}", "report.references", "are the same"),
+    (
+        "report: {references: {tasks: {invertd-pendulum: {low: 1}}}}",
+        "report.references.tasks",
+        "did you mean 'inverted-pendulum'",
+    ),
+    (
+        "report: {references: {tasks: {inverted-pendulum: {lo: 1}}}}",
+        "report.references.tasks.inverted-pendulum: unknown key 'lo'",
+        "did you mean 'low'",
+    ),
+]
+
+
+@needs_report_block
+@pytest.mark.parametrize("block,field,allowed", REPORT_MALFORMED)
+def test_malformed_report_block_is_one_clear_line(tmp_path, block, field, allowed):
+    path = write(tmp_path, GOOD + block + "\n")
+    result = CliRunner().invoke(app, ["check", str(path)])
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1, result.output
+    assert field in lines[0] and allowed in lines[0], lines[0]
+
+
+@needs_report_block
+def test_report_block_changes_no_trial_id(tmp_path):
+    plain = load_suite(write(tmp_path, GOOD))
+    block = (
+        "report:\n  references: {low: random, high: epopt, tasks: {inverted-pendulum: {low: 0}}}\n"
+    )
+    with_block = load_suite(write(tmp_path, GOOD + block, "with.yaml"))
+    assert [t.trial_id() for t in with_block.trials] == [t.trial_id() for t in plain.trials]
+    assert with_block.references.high == "epopt"
+    assert with_block.references.for_task("inverted-pendulum") == {"low": 0.0, "high": "epopt"}
