@@ -467,6 +467,11 @@ def _add_aggregates(
                 {"test_size": n, "episodes": e, "seed": s} for n, e, s in sorted(protocols)
             ],
         }
+        for task in dict.fromkeys(cache.get("unknown_tasks", [])):
+            notes.append(
+                f"the random policy cannot run on {task}: the task is not registered (its "
+                "plugin is not loaded)"
+            )
         if "unwritable" in cache:
             notes.append(f"the random policy's returns could not be cached ({cache['unwritable']})")
     agg, refs_frame, normalised, left_out = _aggregates(
@@ -890,6 +895,7 @@ def random_reference_returns(
     from robench import __version__
     from robench.api import make_task
     from robench.evaluate import test_set_params
+    from robench.registry import UnknownNameError
     from robench.trial import code_version, write_atomic
 
     path = Path(suite_dir) / REFERENCES_FILE
@@ -901,7 +907,11 @@ def random_reference_returns(
     out: dict[tuple[str, str], np.ndarray] = {}
     info: dict[str, Any] = {"path": str(path), "measured": [], "cached": []}
     for (task_name, test_set), evaluation in sorted(wanted.items()):
-        task = make_task(task_name)
+        try:
+            task = make_task(task_name)
+        except UnknownNameError:  # a plugin's task whose plugin is not loaded
+            info.setdefault("unknown_tasks", []).append(task_name)
+            continue
         spec = _random_spec(task, test_set, evaluation)
         key = f"{task_name}/{test_set}"
         entry = entries.get(key)
@@ -971,11 +981,13 @@ def _evaluations(planned: pd.DataFrame) -> tuple[dict[str, Any], list[str]]:
 def suite_references(root: str | Path, suite: str) -> tuple[References, list[str]]:
     """The ``report:`` block of the suite YAML a store was run from (the manifest's
     ``source``, relative to the working directory or to a folder above the store), and notes
-    when the file cannot be found or read (the defaults then apply).
+    when the file cannot be found or read (the defaults then apply). The suite's
+    ``plugins:`` are loaded too, so that the random policy can run on a plugin's task.
 
     Raises:
         ReportError: (code 2) a malformed ``report:`` block, naming the file and the key.
     """
+    from robench.plugins import PluginError, load_suite_plugins
     from robench.store import read_manifest
     from robench.suite import SuiteError, _load_with_includes
 
@@ -995,8 +1007,14 @@ def suite_references(root: str | Path, suite: str) -> tuple[References, list[str
         data = _load_with_includes(path)
     except SuiteError as exc:
         return References(), [f"the suite file could not be read ({exc}); default references"]
+    notes = []
+    if data.get("plugins"):
+        try:
+            load_suite_plugins(data["plugins"], path.resolve().parent)
+        except PluginError as exc:
+            notes.append(f"the suite's plugins could not be loaded ({exc})")
     try:
-        return parse_report_block(data.get("report")), []
+        return parse_report_block(data.get("report")), notes
     except ReportError as exc:
         raise ReportError(f"{path}: {exc}", code=2) from None
 

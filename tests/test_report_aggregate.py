@@ -48,13 +48,17 @@ LOW = {"hopper": 0.0, "reacher": -10.0}
 NUMBERS = References(tasks={task: {"low": v} for task, v in LOW.items()})
 
 
-def make_store(root: Path, source: Path | None = None, test_size: int = TEST_SIZE) -> Path:
-    """A store of :data:`TRIALS` evaluated on both test sets; the manifest names ``source``."""
+def make_store(
+    root: Path, source: Path | None = None, test_size: int = TEST_SIZE, rename: dict | None = None
+) -> Path:
+    """A store of :data:`TRIALS` evaluated on both test sets; the manifest names ``source``;
+    ``rename`` gives some tasks another name."""
     sdir = root / "agg"
     sdir.mkdir(parents=True)
     manifest = {"suite": "agg", "trials": {}, "source": None if source is None else str(source)}
     for i, ((method, k, task, seed), value) in enumerate(TRIALS.items()):
         tid = f"{i:012d}"
+        task = (rename or {}).get(task, task)
         spec = {
             "method": method,
             "task": task,
@@ -425,3 +429,14 @@ def test_without_dr_g_there_is_no_aggregate_and_a_note(tmp_path):
     r = build_report(store, references=References(low=0.0, high=100.0))
     assert r.aggregate.empty
     assert any("no DR-G trials" in n for n in r.aggregate_notes)
+
+
+def test_a_task_the_random_policy_cannot_run_is_left_out_with_a_note(tmp_path):
+    # a plugin's task whose plugin is not loaded: the per-task tables need no task, the
+    # random policy does
+    store = make_store(tmp_path / "results", rename={"reacher": "moon-reacher"})
+    r = build_report(store)
+    assert any("cannot run on moon-reacher" in n for n in r.aggregate_notes)
+    note = next(n for n in r.aggregate_notes if n.startswith("moon-reacher"))
+    assert "no random policy score" in note
+    assert set(r.aggregate["n_tasks"]) == {1}
