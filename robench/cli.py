@@ -484,9 +484,10 @@ def report_command(
     ref: list[str] = typer.Option(
         [],
         "--ref",
-        help="References of the statistics across tasks, [TASK:]low|high=VALUE (VALUE: random, "
-        "a method or a number), e.g. --ref low=random,high=dr-g --ref reacher:low=-45; over the "
-        "suite's report: block. Default: 0 = random policy, 1 = DR-G mean.",
+        metavar="[TASK:]low|high=VALUE",
+        help="What the statistics across tasks normalise by (VALUE: random, a method or a "
+        "number; comma-separated or repeated), over the suite's report: block. Default: 0 = "
+        "random policy, 1 = DR-G mean. E.g. --ref high=epopt --ref reacher:low=-45.",
     ),
     aggregate: bool = typer.Option(
         True,
