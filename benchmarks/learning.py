@@ -1,6 +1,7 @@
 """Learning parity: robench's PPO core beside Stable-Baselines3 PPO + VecNormalize.
 
-Plain Hopper-v5 and HalfCheetah-v5 (no parameters), 200k env steps, seeds 2, 4, 6, the same
+Plain Hopper-v5 and HalfCheetah-v5 (and Reacher-v5 with ``--tasks reacher``; no parameters),
+200k env steps, seeds 2, 4, 6, the same
 settings on both sides: about 2048 env steps per iteration (robench takes complete episodes:
 two 1000-step episodes on Half Cheetah, 2000+ steps on Hopper), minibatch 64, 10 epochs,
 64-64 tanh networks, observation and reward normalisation, γ 0.99, λ 0.95, clip 0.2, lr 3e-4.
@@ -33,7 +34,8 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 import numpy as np
 
-GYM_IDS = {"hopper": "Hopper-v5", "half-cheetah": "HalfCheetah-v5"}
+GYM_IDS = {"hopper": "Hopper-v5", "half-cheetah": "HalfCheetah-v5", "reacher": "Reacher-v5"}
+DEFAULT_TASKS = ["hopper", "half-cheetah"]  # Reacher on request: the reduced study's anchor
 STEPS_PER_ITERATION = 2048
 
 
@@ -141,7 +143,7 @@ def _value(text: str):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--tasks", nargs="+", default=list(GYM_IDS), choices=list(GYM_IDS))
+    parser.add_argument("--tasks", nargs="+", default=DEFAULT_TASKS, choices=list(GYM_IDS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[2, 4, 6])
     parser.add_argument("--steps", type=int, default=200_000)
     parser.add_argument("--sides", nargs="+", default=["robench", "sb3"])

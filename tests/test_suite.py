@@ -431,7 +431,7 @@ def test_check_reads_at_80_columns_and_warns_on_stderr(tmp_path):
 
 
 # The report: block (issue 15): how `robench report` normalises the statistics across tasks.
-# robench.suite takes it once the patch that waits for the reduced study is applied (a change
+# robench.suite takes it once benchmarks/pending/suite-report-block.patch is applied (a change
 # to suite.py changes the code version of every trial the running study starts); until then
 # these tests are skipped.
 def _takes_report_block() -> bool:
