@@ -156,6 +156,19 @@ def render_rich(report: Report, console, with_paper: bool = False) -> None:
         if headed:
             console.rule(f"[bold]{_set_title(name)}[/]")
         _render_rich_one(sub, console, with_paper and name == IN_RANGE)
+    if not report.diagnostics.empty:
+        from rich.table import Table
+
+        header, body = _diagnostic_rows(report)
+        table = Table(
+            title="What each method did in training", title_justify="left", caption_justify="left"
+        )
+        table.caption = DIAGNOSTICS_EXPLANATION
+        for h in header:
+            table.add_column(h, overflow="fold")
+        for row in body:
+            table.add_row(*row)
+        console.print(table)
     for note in report.notes + ([PAPER_NOTE] if with_paper else []):
         console.print(f"[yellow]note:[/] {note}")
 
@@ -394,6 +407,59 @@ def aggregate_markdown(report: Report, level: str = "##") -> str:
     return "\n".join(out)
 
 
+DIAGNOSTICS_EXPLANATION = (
+    "From each trial's curve.csv, averaged over its n seeds: kept, the fraction of "
+    "episodes with weight > 0 over the whole run; in the last quarter of the budget (¼), "
+    "the kept fraction, the effective sample size (Σw)²/Σw² as a fraction of the episodes "
+    "and the largest episode's share of the weight; return, the training return over the "
+    "last 10% of the iterations (± std over seeds); steps, env steps sampled per trial."
+)
+
+
+def _diagnostic_rows(report: Report) -> tuple[list[str], list[list[str]]]:
+    header = ["task", "method", "n", "kept", "kept ¼", "ESS ¼", "max w ¼", "return", "steps"]
+
+    def frac(x: float) -> str:
+        return "–" if pd.isna(x) else f"{x:.2f}"
+
+    def num(x: float) -> str:
+        return f"{x:.0f}" if abs(x) >= 100 else f"{x:.1f}"
+
+    body = []
+    for r in report.diagnostics.itertuples():
+        k = "" if pd.isna(r.train_k) else f" k={r.train_k:g}"
+        body.append(
+            [
+                r.task,
+                f"{METHOD_LABELS.get(r.method, r.method)}{k}",
+                str(r.trials),
+                frac(r.kept),
+                frac(r.kept_last),
+                frac(r.ess_last),
+                frac(r.max_share_last),
+                f"{num(r.final_return)} ± {num(r.final_return_std)}",
+                f"{r.env_steps / 1e6:.2f}M" if r.env_steps >= 1e5 else f"{r.env_steps:,.0f}",
+            ]
+        )
+    return header, body
+
+
+def diagnostics_markdown(report: Report, level: str = "##") -> str:
+    """What each method did in training, as Markdown ("" when no curve has it)."""
+    if report.diagnostics.empty:
+        return ""
+    return "\n".join(
+        [
+            f"{level} What each method did in training",
+            "",
+            DIAGNOSTICS_EXPLANATION,
+            "",
+            _md_table(*_diagnostic_rows(report)),
+            "",
+        ]
+    )
+
+
 def render_markdown(report: Report, with_paper: bool = False, figures: list[str] = ()) -> str:
     """The whole report as Markdown (best mean per column in bold), then the statistics
     across tasks."""
@@ -405,6 +471,9 @@ def render_markdown(report: Report, with_paper: bool = False, figures: list[str]
     agg = aggregate_markdown(report)
     if agg:
         out += ["", agg]
+    diagnostics = diagnostics_markdown(report)
+    if diagnostics:
+        out += ["", diagnostics]
     if figures:
         out += ["## Figures", ""]
         out += [f"![{f.rsplit('.', 1)[0]}]({f})" for f in figures]
@@ -456,7 +525,8 @@ def tidy_csv(report: Report) -> str:
 
 
 def write_report_files(report: Report, out, with_paper: bool = False) -> list:
-    """Write ``report.md``, ``tables.csv``, ``stats.csv`` and every figure into ``out``.
+    """Write ``report.md``, ``tables.csv``, ``stats.csv``, ``diagnostics.csv`` (what each
+    method did in training), the statistics across tasks' CSVs and every figure into ``out``.
 
     The ART figure, drawn from test returns, exists per test set (``art-<task>.png`` of the
     in-range set, ``art-<task>-<set>.png`` of another); heat maps are of the in-range grid,
@@ -492,6 +562,9 @@ def write_report_files(report: Report, out, with_paper: bool = False) -> list:
     write_atomic(out / "tables.csv", tidy_csv(report))
     write_atomic(out / "stats.csv", report.stats.to_csv(index=False))
     written = [out / "report.md", out / "tables.csv", out / "stats.csv"]
+    if not report.diagnostics.empty:
+        write_atomic(out / "diagnostics.csv", report.diagnostics.to_csv(index=False))
+        written.append(out / "diagnostics.csv")
     if not report.aggregate.empty:
         info = report.aggregate_info
         agg = report.aggregate.assign(

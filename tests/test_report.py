@@ -313,3 +313,41 @@ def test_cli_report_formats(store, tmp_path):
     assert out.exit_code == 0 and (tmp_path / "o" / "report.md").exists()
     bad = runner.invoke(app, ["report", "--results", str(store), "--k", "x"])
     assert bad.exit_code == 2 and "--k" in bad.output
+
+
+def test_training_diagnostics_by_hand(store, tmp_path):
+    """The diagnostics table: kept over the run, the last quarter's kept / ESS / max share
+    (iterations with progress >= 0.75), the final return over the last 10% of iterations."""
+    from robench.report import training_diagnostics
+    from robench.report_render import diagnostics_markdown
+
+    d = build_report(store).diagnostics
+    # the fake curves have no progress column: only final return and steps are computable
+    row = d[(d.method == "db-uor") & (d.train_k == 0.0)].iloc[0]
+    assert row.trials == 2 and np.isnan(row.kept_last)
+    assert row.final_return == pytest.approx(1000.3)  # mean of 1000.2 and 1000.4
+    assert row.final_return_std == pytest.approx(0.1)
+    assert row.env_steps == 500
+    # one trial with 8 iterations whose diagnostics change over the budget
+    (path,) = Path(store, "syn").glob("epopt*/curve.csv")
+    curve = pd.DataFrame(
+        {
+            "iteration": range(8),
+            "env_steps": np.arange(1, 9) * 100,
+            "mean_return": [0, 0, 0, 0, 0, 0, 0, 40.0],  # the last 10%: one iteration
+            "progress": np.arange(8) / 8,  # 0.75 and 0.875 are the last quarter
+            "kept_fraction": [1, 1, 1, 1, 1, 1, 0.1, 0.3],
+            "ess": [1, 1, 1, 1, 1, 1, 0.1, 0.2],
+            "max_weight_share": [0.1] * 6 + [0.5, 0.7],
+        }
+    )
+    curve.to_csv(path, index=False)
+    planned = build_report(store, aggregate=False).planned
+    row = training_diagnostics(planned).query("method == 'epopt'").iloc[0]
+    assert row.kept == pytest.approx(6.4 / 8)
+    assert row.kept_last == pytest.approx(0.2)
+    assert row.ess_last == pytest.approx(0.15)
+    assert row.max_share_last == pytest.approx(0.6)
+    assert row.final_return == 40.0 and row.env_steps == 800
+    text = diagnostics_markdown(build_report(store, aggregate=False))
+    assert "| hopper | EPOpt | 1 | 0.80 | 0.20 | 0.15 | 0.60 | 40.0 ± 0.0 | 800 |" in text
