@@ -486,3 +486,14 @@ def test_report_block_changes_no_trial_id(tmp_path):
     assert [t.trial_id() for t in with_block.trials] == [t.trial_id() for t in plain.trials]
     assert with_block.references.high == "epopt"
     assert with_block.references.for_task("inverted-pendulum") == {"low": 0.0, "high": "epopt"}
+
+
+def test_docs_list_every_ppo_setting():
+    """docs/suites.md names every PPOConfig field, so a new setting cannot go undocumented."""
+    import dataclasses
+
+    from robench.ppo.config import PPOConfig
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "suites.md").read_text()
+    missing = [f.name for f in dataclasses.fields(PPOConfig) if f"`{f.name}`" not in text]
+    assert not missing, f"docs/suites.md does not list the PPO settings {missing}"
