@@ -459,8 +459,8 @@ def training_diagnostics(planned: pd.DataFrame, last: float = 0.25) -> pd.DataFr
                 curve = pd.read_csv(Path(path) / "curve.csv")
             except (OSError, ValueError):
                 continue
-            if curve.empty:
-                continue
+            if curve.empty or not {"mean_return", "env_steps"} <= set(curve.columns):
+                continue  # a hand-made or damaged curve: nothing to summarise
             n_final = max(1, int(np.ceil(0.1 * len(curve))))
             row = {
                 "final_return": float(curve["mean_return"].tail(n_final).mean()),
