@@ -221,6 +221,12 @@ class ExecutorName(str, Enum):
     ray = "ray"
 
 
+def _joined(only: list[str] | None) -> str | None:
+    """Repeated ``--only`` options as one filter: their fields add up (a value list per field),
+    so none is silently dropped."""
+    return ",".join(only) if only else None
+
+
 def _load(suite_path: Path, only: str | None = None):
     from robench.suite import SuiteError, load_suite, parse_only
 
@@ -258,7 +264,9 @@ def _trial_table(suite, results: Path | None = None) -> Table:
 @app.command("check")
 def check_command(
     suite: Path = typer.Argument(..., help="A suite YAML file."),
-    only: str | None = typer.Option(None, help="Filter: method=…,task=…,seed=…,k=…"),
+    only: list[str] | None = typer.Option(
+        None, help="Filter: method=…,task=…,seed=…,k=… (repeat a field, or the option)."
+    ),
     trials: bool = typer.Option(True, "--trials/--no-trials", help="List every trial."),
 ) -> None:
     """Validate a suite and say what it will do: its trials, the episodes and env steps of one
@@ -269,7 +277,7 @@ def check_command(
 
     from robench.iterations import fairness_warnings, iteration_rows
 
-    s = _load(suite, only)
+    s = _load(suite, _joined(only))
     if trials:
         console.print(_trial_table(s))
     rows = iteration_rows(s)
@@ -375,8 +383,10 @@ def run_command(
     ),
     executor: ExecutorName = typer.Option(ExecutorName.local, help="local or ray."),
     address: str | None = typer.Option(None, help="Ray cluster address (with --executor ray)."),
-    only: str | None = typer.Option(
-        None, help="Run only matching trials: method=…,task=…,seed=…,k=… (repeat a field)."
+    only: list[str] | None = typer.Option(
+        None,
+        help="Run only matching trials: method=…,task=…,seed=…,k=… (repeat a field, or the "
+        "option: --only task=hopper --only task=reacher is task=hopper,task=reacher).",
     ),
     dry_run: bool = typer.Option(False, "--dry-run", help="Show what would run; write nothing."),
     replace: bool = typer.Option(
@@ -401,7 +411,7 @@ def run_command(
 
     s = _load(suite)
     try:
-        filters = parse_only(only) if only else None
+        filters = parse_only(_joined(only)) if only else None
     except SuiteError as exc:
         _fail(str(exc))
     if dry_run:

@@ -1,6 +1,7 @@
 """The test protocol and the `robench train` / `robench export` commands."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -120,3 +121,19 @@ def test_cli_train_rejects_bad_input(tmp_path, args, message):
 def test_cli_export_missing_file(tmp_path):
     result = CliRunner().invoke(app, ["export", str(tmp_path / "none.npz"), "--sb3", "o.zip"])
     assert result.exit_code == 2 and "no such file" in result.output
+
+
+def test_repeated_only_options_add_up(tmp_path):
+    """`--only task=a --only task=b` keeps both tasks (a repeated option once dropped all but
+    the last), in `run --dry-run` and in `check`."""
+    smoke = Path(__file__).resolve().parent.parent / "suites" / "smoke.yaml"
+    args = ["--only", "task=hopper", "--only", "task=inverted-pendulum,method=dr-g"]
+    for argv in (
+        ["run", str(smoke), "--results", str(tmp_path), "--dry-run", *args],
+        ["check", str(smoke), *args],
+    ):
+        result = CliRunner(env={"COLUMNS": "200"}).invoke(app, argv)
+        assert result.exit_code == 0, result.output
+        assert "hopper" in result.output and "inverted-pendulum" in result.output
+        assert "dr-u" not in result.output  # the method filter applies to both
+    assert not any(tmp_path.iterdir())  # a dry run writes nothing
