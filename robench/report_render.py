@@ -8,6 +8,7 @@ published values (``--paper``) are the paper's in-range numbers and appear with 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pandas as pd
 
@@ -282,10 +283,13 @@ def aggregate_explanation(report: Report) -> str:
             f"{p['test_size']} test environments × {p['episodes']} episode(s), seed {p['seed']}"
             for p in random["protocol"]
         )
-        how = "measured now and cached in" if random["measured"] else "read from"
+        # the same words whether measured now or read back, and the path within the store,
+        # so that a document embedding this text does not change from one report to the next
+        cache = Path(random["path"])
         text += (
             " Random policy: uniform actions on the trials' own test environments and initial "
-            f"states ({protocol}), scored on each metric; {how} {random['path']}."
+            f"states ({protocol}), scored on each metric; its returns are cached in the "
+            f"store's {cache.parent.name}/{cache.name}."
         )
     return text
 

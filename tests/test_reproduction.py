@@ -7,15 +7,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from update_reproduction import BEGIN, DOC, END, STORE, tables_block  # noqa: E402
+from update_reproduction import BEGIN, DOC, END, MINI_STORE, STORE, tables_block  # noqa: E402
 
 from robench.report import build_report  # noqa: E402
 from robench.report_render import write_report_files  # noqa: E402
 
 
 def test_committed_store_exists():
-    assert (STORE / "suite.json").exists(), "results/reference/mini is not committed"
-    assert list(STORE.glob("*/DONE")), "no finished trial in results/reference/mini"
+    assert (STORE / "suite.json").exists(), f"{STORE} is not committed"
+    assert list(STORE.glob("*/DONE")), f"no finished trial in {STORE}"
+
+
+def test_the_first_run_still_reports():
+    """The mini run stays in the repository as a record, and its report still builds."""
+    report = build_report(MINI_STORE, aggregate=False)
+    assert len(report.planned) == 90 and (report.planned.status == "done").all()
 
 
 def test_reproduction_tables_match_the_committed_store():
