@@ -102,9 +102,22 @@ def tables_block() -> str:
     """Everything the document embeds from the committed store."""
     report = build_report(STORE)
     notes = "".join(f"> {n}\n\n" for n in report.notes)
+    planned = report.planned
+    complete = [t for t in report.tasks if (planned[planned.task == t]["status"] == "done").all()]
+    across = report
+    if len(complete) < len(report.tasks):  # a study still running: the tasks all methods have
+        across = build_report(STORE, tasks=complete)
+        scope = (
+            "> While the study runs, the statistics across tasks cover the tasks every method "
+            f"has finished: {', '.join(complete)}.\n\n"
+        )
+    else:
+        scope = ""
     parts = [
         notes + tables_markdown(report, with_paper=True, level="###").strip(),
-        aggregate_markdown(report, level="###").strip(),
+        aggregate_markdown(across, level="###")
+        .replace("### Statistics across tasks\n\n", "### Statistics across tasks\n\n" + scope, 1)
+        .strip(),
         diagnostics_markdown(report, level="###").strip(),
         learned_markdown(report).strip(),
     ]

@@ -345,6 +345,7 @@ def build_report(
     *,
     aggregate: bool = True,
     references: References | None = None,
+    tasks: Sequence[str] | None = None,
 ) -> Report:
     """Tables and statistics of a store (see the module docstring for the matching rule).
 
@@ -362,12 +363,24 @@ def build_report(
         references: The references that normalise the scores, over the suite file's
             ``report:`` block (:func:`suite_references`), over the defaults (``random`` = 0,
             ``dr-g`` = 1).
+        tasks: Report these tasks only (e.g. those every method has finished, while a study
+            is still running); None: all the suite's.
 
     Raises:
         ReportError: nothing to report, or no trial has ``test_set``, or the references
             name a method or task the report lacks or are equal (code 2).
     """
     scores, planned, notes = trial_scores(root, suite, ks)
+    if tasks is not None:
+        unknown = sorted(set(tasks) - set(planned["task"]))
+        if unknown:
+            raise ReportError(
+                f"task {unknown[0]!r} is not in this suite"
+                f"{did_you_mean(unknown[0], sorted(set(planned['task'])))}",
+                code=2,
+            )
+        planned = planned[planned["task"].isin(tasks)]
+        scores = scores[scores["task"].isin(tasks)] if len(scores) else scores
     test_sets = _ordered(scores["test_set"], TEST_SET_ORDER)
     if test_set is not None:
         if test_set not in test_sets:

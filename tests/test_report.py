@@ -351,3 +351,13 @@ def test_training_diagnostics_by_hand(store, tmp_path):
     assert row.final_return == 40.0 and row.env_steps == 800
     text = diagnostics_markdown(build_report(store, aggregate=False))
     assert "| hopper | EPOpt | 1 | 0.80 | 0.20 | 0.15 | 0.60 | 40.0 ± 0.0 | 800 |" in text
+
+
+def test_report_restricted_to_tasks(store):
+    from robench.report import ReportError
+
+    r = build_report(store, tasks=["hopper"], aggregate=False)
+    assert r.tasks == ["hopper"] and set(r.planned.task) == {"hopper"}
+    with pytest.raises(ReportError, match="not in this suite; did you mean 'hopper'") as err:
+        build_report(store, tasks=["hoppr"], aggregate=False)
+    assert err.value.code == 2
