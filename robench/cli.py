@@ -46,6 +46,30 @@ def root(
     paper's tables. Start with `robench list`."""
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that a run stops as cleanly as on Ctrl-C."""
+
+
+class _StopOnTerm:
+    """While active, SIGTERM (``kill PID``) raises :class:`_Terminated` instead of killing the
+    process at once. A job started in the background without job control (``cmd &`` in a
+    script) ignores SIGINT, as POSIX shells arrange; SIGTERM is how such a run is stopped."""
+
+    def __enter__(self) -> _StopOnTerm:
+        import signal
+
+        def handler(signum, frame) -> None:
+            raise _Terminated
+
+        self._previous = signal.signal(signal.SIGTERM, handler)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import signal
+
+        signal.signal(signal.SIGTERM, self._previous)
+
+
 def _fail(message: str, code: int = 2) -> None:
     err_console.print(f"[bold red]error:[/] {message}", highlight=False)
     raise typer.Exit(code)
@@ -402,8 +426,10 @@ def run_command(
     ),
 ) -> None:
     """Run every trial of a suite that is not done yet, storing each as it finishes. A rerun
-    skips finished trials and retrains incomplete ones; Ctrl-C stops cleanly and keeps what is
-    done. One run per suite store at a time."""
+    skips finished trials and retrains incomplete ones, resuming from their checkpoints.
+    Ctrl-C or `kill PID` (SIGTERM) stops cleanly and keeps what is done; a run started in
+    the background by a script ignores Ctrl-C's SIGINT, so stop it with `kill`. One run per
+    suite store at a time."""
     from robench.cli_progress import SuiteProgress
     from robench.executors import make_executor
     from robench.runner import StoreError, run_suite
@@ -426,7 +452,7 @@ def run_command(
     except (ValueError, RuntimeError) as exc:
         _fail(str(exc))
     try:
-        with SuiteProgress(console) as progress:
+        with _StopOnTerm(), SuiteProgress(console) as progress:
             summary = run_suite(
                 s,
                 results,
@@ -439,10 +465,14 @@ def run_command(
             )
     except StoreError as exc:
         _fail(str(exc))
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         ex.shutdown()
-        err_console.print("[yellow]interrupted:[/] finished trials are kept; rerun to resume.")
-        raise typer.Exit(130) from None
+        what = "terminated" if isinstance(exc, _Terminated) else "interrupted"
+        err_console.print(
+            f"[yellow]{what}:[/] finished trials and checkpoints are kept; rerun to resume.",
+            highlight=False,
+        )
+        raise typer.Exit(143 if isinstance(exc, _Terminated) else 130) from None
     extra = ""
     if summary.resumed:
         extra += f", {summary.resumed} resumed from a checkpoint"

@@ -169,3 +169,60 @@ def test_local_and_ray_give_identical_results(tmp_path):
         a = (tmp_path / "local" / "tiny" / tid / "eval.csv").read_text()
         b = (tmp_path / "ray" / "tiny" / tid / "eval.csv").read_text()
         assert a == b
+
+
+def _session_processes(sid: int) -> list[int]:
+    """The live processes of session ``sid`` (Linux /proc), zombies excluded."""
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[3]) == sid and fields[0] != "Z":
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+@pytest.mark.parametrize(
+    "sig, code, word", [("SIGINT", 130, "interrupted"), ("SIGTERM", 143, "terminated")]
+)
+def test_a_signal_stops_the_run_and_its_workers(tmp_path, sig, code, word):
+    """Ctrl-C (SIGINT) and ``kill`` (SIGTERM) to the driver alone stop a run whose trials are
+    in worker processes: it says so, exits 130 / 143, and leaves no worker computing."""
+    import yaml
+
+    data = {
+        **TINY,
+        "seeds": [0, 1],
+        "methods": {"dr-g": {"episodes_per_round": 4}},
+        "budget": {"env_steps": 10_000_000},  # far more than the test waits for
+        "evaluation": {"test_size": 3, "grid_cells": 0},
+    }
+    suite = tmp_path / "long.yaml"
+    suite.write_text(yaml.safe_dump(data))
+    cmd = [sys.executable, "-m", "robench.cli", "run", str(suite), "--results", str(tmp_path)]
+    proc = subprocess.Popen(
+        [*cmd, "--workers", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        # a shell's background job may hand down an ignored SIGINT; Ctrl-C is not ignored
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    deadline = time.time() + 120
+    while time.time() < deadline and len(_session_processes(proc.pid)) < 3:
+        time.sleep(0.1)  # the driver and its two workers
+    assert len(_session_processes(proc.pid)) >= 3, "the workers never started"
+    time.sleep(2.0)  # inside the trials
+    os.kill(proc.pid, getattr(signal, sig))
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, (out, err)
+    assert word in err and "rerun to resume" in err
+    deadline = time.time() + 10  # workers also end themselves when the driver is gone
+    while time.time() < deadline and _session_processes(proc.pid):
+        time.sleep(0.1)
+    assert _session_processes(proc.pid) == []
+    assert not list(tmp_path.glob("tiny/*/DONE"))
