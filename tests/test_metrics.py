@@ -29,6 +29,19 @@ def test_rank_weights_by_hand():
     )
 
 
+def test_ess_of_rank_weights_by_hand_and_in_the_limit():
+    """The concentration the UOR diagnostics report is the rule's own: with n equal masses
+    the weights 5/9, 3/9, 1/9 (n = 3, k = 1) have Σw² = 35/81, an ESS of 81/35 episodes, a
+    fraction 27/35. As n grows the fraction tends to 1/∫W_k² = (2k+1)/(k+1)², whatever the
+    round size: 3/4 at k = 1, 43/484 ≈ 0.089 at k = 21 (about 9 episodes of 100)."""
+    d = metrics.weight_diagnostics(metrics.rank_weights(np.ones(3), 1))
+    assert d["ess"] == pytest.approx(27 / 35, rel=1e-12)
+    assert d["max_weight_share"] == pytest.approx(5 / 9, rel=1e-12)
+    for k in (1, 3, 21):
+        d = metrics.weight_diagnostics(metrics.rank_weights(np.ones(20_000), k))
+        assert d["ess"] == pytest.approx((2 * k + 1) / (k + 1) ** 2, rel=1e-3)
+
+
 def test_uor_k0_is_mean_and_k1_by_hand():
     r = np.array([3.0, 1.0, 2.0])
     assert metrics.uor(r, 0) == pytest.approx(2.0)
