@@ -5,6 +5,8 @@
 #   benchmarks/run_study.sh SUITE_FILE SUITE_NAME [FIRST_FILTER]
 # FIRST_FILTER (an --only filter, e.g. task=hopper,task=half-cheetah) runs those trials first.
 # Environment: ROBENCH, WORKERS (2), EVERY (seconds between commits, 300).
+# To stop it: kill the driver, `pkill -TERM -f "robench run $SUITE_FILE"` (a background job
+# ignores SIGINT); it stops its workers, this script commits what is done and exits.
 set -u
 cd "$(dirname "$0")/.."
 SUITE_FILE=$1
