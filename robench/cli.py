@@ -577,6 +577,22 @@ def report_command(
     if out is not None:
         written = write_report_files(report, out, with_paper=paper)
         err_console.print(f"wrote {len(written)} files to {out}/ (report.md and figures)")
+    _note_other_code(report.provenance.get("code_versions", {}))
+
+
+def _note_other_code(versions: dict[str, int]) -> None:
+    """Say so when no finished trial was computed by this checkout's code."""
+    from robench.trial import code_version
+
+    recorded = [v for v in versions if v != "unrecorded"]
+    current = code_version()
+    if recorded and current not in recorded:
+        err_console.print(
+            f"[yellow]note:[/] the trials were computed by code version {', '.join(recorded)}; "
+            f"this checkout's is {current}. The numbers are that code's; `robench run "
+            "--rerun-stale` retrains them with this one.",
+            highlight=False,
+        )
 
 
 class SamplerName(str, Enum):

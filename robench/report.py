@@ -17,6 +17,7 @@ Rendering lives in :mod:`robench.report_render`; figures in :mod:`robench.plots`
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import re
 from collections.abc import Sequence
@@ -296,6 +297,8 @@ class Report:
     aggregate_notes: list[str] = field(default_factory=list)
     diagnostics: pd.DataFrame = field(default_factory=pd.DataFrame)
     """What each method did in training (:func:`training_diagnostics`)."""
+    provenance: dict[str, Any] = field(default_factory=dict)
+    """Which code computed the finished trials (:func:`trial_provenance`)."""
 
     def _in(self, frame: pd.DataFrame, test_set: str | None) -> pd.DataFrame:
         name = self.test_sets[0] if test_set is None else test_set
@@ -428,9 +431,42 @@ def build_report(
         test_sets,
     )
     report.diagnostics = training_diagnostics(planned)
+    report.provenance = trial_provenance(planned)
     if aggregate:
         _add_aggregates(report, root, specs, references, seed, n_resamples)
     return report
+
+
+def trial_provenance(planned: pd.DataFrame) -> dict[str, Any]:
+    """What computed the finished trials of ``planned``, from their trial.json: ``done`` and
+    ``planned`` (counts), ``code_versions``, ``robench`` (package versions) and
+    ``git_commits`` (each ``{value: trials}``, most trials first; ``unrecorded`` where a trial
+    lacks it) and ``first``/``last`` (the earliest and latest finishing dates, ISO 8601)."""
+    from collections import Counter
+
+    done = planned[planned["status"] == "done"]
+    versions, packages, commits, dates = Counter(), Counter(), Counter(), []
+    for path in done["path"]:
+        try:
+            info = json.loads((Path(path) / "trial.json").read_text())
+        except (OSError, ValueError):
+            info = {}
+        prov = info.get("provenance") if isinstance(info.get("provenance"), dict) else {}
+        packages_seen = prov.get("versions") if isinstance(prov.get("versions"), dict) else {}
+        versions[str(info.get("code_version") or "unrecorded")] += 1
+        packages[str(packages_seen.get("robench") or "unrecorded")] += 1
+        commits[str(prov.get("git_commit") or "unrecorded")] += 1
+        if isinstance(prov.get("date"), str):
+            dates.append(prov["date"])
+    return {
+        "done": len(done),
+        "planned": len(planned),
+        "code_versions": dict(versions.most_common()),
+        "robench": dict(packages.most_common()),
+        "git_commits": dict(commits.most_common()),
+        "first": min(dates) if dates else None,
+        "last": max(dates) if dates else None,
+    }
 
 
 DIAGNOSTIC_COLUMNS = [

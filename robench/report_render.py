@@ -51,6 +51,50 @@ PAPER_NOTE = (
 )
 
 
+def _when(iso: str) -> str:
+    from datetime import datetime, timezone
+
+    try:
+        return datetime.fromisoformat(iso).astimezone(timezone.utc).strftime("%Y-%m-%d %H:%M")
+    except ValueError:
+        return iso
+
+
+def _counted(counts: dict[str, int], total: int) -> str:
+    names = list(counts)
+    if len(counts) == 1:
+        return names[0]
+    return ", ".join(f"{n} ({c} of {total})" for n, c in zip(names, counts.values()))
+
+
+def provenance_text(report: Report) -> str | None:
+    """One sentence on what computed the report's finished trials (their code version,
+    robench version, dates and git commits), from the store alone; None without trials."""
+    prov = report.provenance
+    done = prov.get("done", 0)
+    if not done:
+        return None
+    versions = prov["code_versions"]
+    if list(versions) == ["unrecorded"]:
+        by = "code whose version was not recorded"
+    elif len(versions) == 1:
+        by = f"code version {_counted(versions, done)}"
+    else:
+        by = f"{len(versions)} code versions: {_counted(versions, done)}"
+    text = f"{done} of {prov['planned']} planned trials done, computed by {by}"
+    if list(prov["robench"]) != ["unrecorded"]:
+        text += f" (robench {_counted(prov['robench'], done)})"
+    if prov.get("first"):
+        first, last = _when(prov["first"]), _when(prov["last"])
+        text += f", finished {first} UTC" if first == last else f", finished {first} – {last} UTC"
+    commits = {c: n for c, n in prov["git_commits"].items() if c != "unrecorded"}
+    if len(commits) == 1:
+        text += f", at git commit {next(iter(commits))[:12]}"
+    elif commits:
+        text += f", at {len(commits)} git commits (e.g. {next(iter(commits))[:12]})"
+    return text + "."
+
+
 def _title(metric: str) -> str:
     if metric in METRIC_TITLES:
         return METRIC_TITLES[metric]
@@ -172,6 +216,9 @@ def render_rich(report: Report, console, with_paper: bool = False) -> None:
         console.print(table)
     for note in report.notes + ([PAPER_NOTE] if with_paper else []):
         console.print(f"[yellow]note:[/] {note}")
+    provenance = provenance_text(report)
+    if provenance:
+        console.print(f"[dim]provenance:[/] {provenance}", highlight=False)
 
 
 def _render_rich_one(report: Report, console, with_paper: bool) -> None:
@@ -468,6 +515,8 @@ def render_markdown(report: Report, with_paper: bool = False, figures: list[str]
     """The whole report as Markdown (best mean per column in bold), then the statistics
     across tasks."""
     out = ["# robench report", ""]
+    provenance = provenance_text(report)
+    out += [f"Provenance: {provenance}", ""] if provenance else []
     out += [f"> {n}" for n in report.notes] + ([""] if report.notes else [])
     if with_paper:
         out += [f"> {PAPER_NOTE}", ""]

@@ -361,3 +361,61 @@ def test_report_restricted_to_tasks(store):
     with pytest.raises(ReportError, match="not in this suite; did you mean 'hopper'") as err:
         build_report(store, tasks=["hoppr"], aggregate=False)
     assert err.value.code == 2
+
+
+def _stamp(store: Path, version_of) -> None:
+    """Give each finished trial of ``store`` a code version (``version_of(seed)``) and
+    provenance, as run_trial writes them."""
+    for info_path in (store / "syn").glob("*/trial.json"):
+        if not (info_path.parent / "DONE").exists():
+            continue
+        info = json.loads(info_path.read_text())
+        seed = info["spec"]["seed"]
+        info["code_version"] = version_of(seed)
+        info["provenance"] = {
+            "versions": {"robench": "0.1.0"},
+            "git_commit": f"{seed:040d}",
+            "date": f"2026-12-0{seed}T10:3{seed}:00+01:00",
+        }
+        info_path.write_text(json.dumps(info))
+
+
+def test_provenance_says_which_code_computed_the_trials(store):
+    """8 of the 10 planned trials are done (epopt seed 4 failed, db-uor k=1 seed 4 was never
+    run: seed 2 has 5, seed 4 has 3); the dates are given in UTC."""
+    from robench.report import trial_provenance
+    from robench.report_render import provenance_text
+
+    report = build_report(store, aggregate=False)
+    assert provenance_text(report) == (
+        "8 of 10 planned trials done, computed by code whose version was not recorded."
+    )
+    _stamp(store, lambda seed: "aaaaaaaaaaaa" if seed == 2 else "bbbbbbbbbbbb")
+    report = build_report(store, aggregate=False)
+    assert trial_provenance(report.planned)["code_versions"] == {
+        "aaaaaaaaaaaa": 5,
+        "bbbbbbbbbbbb": 3,
+    }
+    assert provenance_text(report) == (
+        "8 of 10 planned trials done, computed by 2 code versions: aaaaaaaaaaaa (5 of 8), "
+        "bbbbbbbbbbbb (3 of 8) (robench 0.1.0), finished 2026-12-02 09:32 – 2026-12-04 "
+        "09:34 UTC, at 2 git commits (e.g. 000000000000)."
+    )
+    assert "Provenance: 8 of 10 planned trials done" in render_markdown(report)
+
+
+def test_cli_report_notes_trials_of_other_code(store):
+    from robench.trial import code_version
+
+    _stamp(store, lambda seed: "aaaaaaaaaaaa")
+    runner = CliRunner()
+    other = runner.invoke(app, ["report", "--results", str(store)], env={"COLUMNS": "200"})
+    assert other.exit_code == 0
+    text = " ".join(other.output.split())
+    assert f"computed by code version aaaaaaaaaaaa; this checkout's is {code_version()}" in text
+    _stamp(store, lambda seed: code_version())
+    same = runner.invoke(app, ["report", "--results", str(store)], env={"COLUMNS": "200"})
+    assert same.exit_code == 0 and "this checkout's is" not in same.output
+    assert f"computed by code version {code_version()} (robench 0.1.0)" in " ".join(
+        same.output.split()
+    )
