@@ -61,13 +61,17 @@ class _StopOnTerm:
         def handler(signum, frame) -> None:
             raise _Terminated
 
-        self._previous = signal.signal(signal.SIGTERM, handler)
+        try:
+            self._previous = signal.signal(signal.SIGTERM, handler)
+        except ValueError:  # not the main thread (an embedding caller): leave SIGTERM alone
+            self._previous = None
         return self
 
     def __exit__(self, *exc) -> None:
         import signal
 
-        signal.signal(signal.SIGTERM, self._previous)
+        if self._previous is not None:
+            signal.signal(signal.SIGTERM, self._previous)
 
 
 def _fail(message: str, code: int = 2) -> None:
