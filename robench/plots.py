@@ -335,6 +335,79 @@ def plot_weight_diagnostics(report: Report, task: str, out: str | Path) -> dict:
     }
 
 
+def rule_ess(n: int, k: float) -> float:
+    """The ESS fraction (Σw)²/Σw² / n of E_k's rank weights over n equal-mass episodes: what a
+    UOR method's weights leave of a round of n when nothing else weights its episodes."""
+    return metrics.weight_diagnostics(metrics.rank_weights(np.ones(n), k))["ess"]
+
+
+def plot_ess_by_k(report: Report, out: str | Path) -> dict:
+    """The effective sample size each trained k left the methods trained at several k (UOR),
+    against k: the measured ESS fraction over the last quarter of training (the diagnostics
+    table's, mean over seeds; one marker per task and method), beside the rule's own value
+    for n equal-mass episodes (:func:`rule_ess`) at each round size n of the report, and its
+    limit (2k+1)/(k+1)². No figure when no method was trained at more than one k.
+
+    Returns:
+        ``{(task, method): [(k, ess, episodes per iteration), …]}``.
+    """
+    d = report.diagnostics
+    if d.empty or "ess_last" not in d:
+        return {}
+    d = d[d.train_k.notna() & d.ess_last.notna()]
+    points: dict = {}
+    for (task, method), group in d.groupby(["task", "method"], sort=False):
+        if group.train_k.nunique() < 2:
+            continue
+        for r in group.sort_values("train_k").itertuples():
+            curves = [c for c, _ in _read_curves(_trial_dirs(report, method, task, r.train_k))]
+            sizes = [float(c["episodes"].median()) for c in curves if "episodes" in c]
+            n = int(np.rint(np.median(sizes))) if sizes else 0
+            points.setdefault((task, method), []).append((float(r.train_k), r.ess_last, n))
+    if not points:
+        return {}
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.2, 4.4), dpi=DPI, layout="constrained")
+    k_max = max(k for rows in points.values() for k, _, _ in rows)
+    ks = np.linspace(0.0, max(k_max * 1.15, 1.0), 200)
+    ax.plot(ks, (2 * ks + 1) / (ks + 1) ** 2, color="black", label="rule, n → ∞: (2k+1)/(k+1)²")
+    sizes = sorted({n for rows in points.values() for _, _, n in rows if n > 1})
+    for j, n in enumerate(sizes):
+        ax.plot(
+            ks,
+            [rule_ess(n, k) for k in ks],
+            color="black",
+            ls=("--", ":", "-.")[j % 3],
+            label=f"rule, n = {n} equal-mass episodes",
+        )
+    tasks = list(dict.fromkeys(t for t, _ in points))
+    methods = list(dict.fromkeys(m for _, m in points))
+    markers = "osD^vP*X"
+    for (task, method), rows in points.items():
+        n = rows[0][2]
+        ax.plot(
+            [k for k, _, _ in rows],
+            [e for _, e, _ in rows],
+            marker=markers[methods.index(method) % len(markers)],
+            color=f"C{tasks.index(task)}",
+            ls="none",
+            ms=7,
+            label=f"{METHOD_LABELS.get(method, method)}, {TASK_LABELS.get(task, task)}"
+            + (f" ({n} episodes)" if n else ""),
+        )
+    ax.set_xscale("symlog", linthresh=1.0)
+    trained = sorted({k for rows in points.values() for k, _, _ in rows})
+    ax.set_xticks(trained, [f"{k:g}" for k in trained])
+    ax.set_yscale("log")
+    ax.set_xlabel("preference degree k (trained)")
+    ax.set_ylabel("ESS / episodes, last quarter")
+    ax.set_title("How much of each round the UOR weights leave to learn from")
+    ax.legend(fontsize=7, loc="lower left")
+    fig.savefig(out)
+    plt.close(fig)
+    return points
+
+
 # ---------------------------------------------------------------------------------------------
 # aggregate figures across tasks (issue 15), drawn from robench.aggregate's results
 

@@ -610,6 +610,8 @@ def write_report_files(report: Report, out, with_paper: bool = False) -> list:
                 path = out / f"{kind}-{task}{suffix}.png"
                 if fn(source, task, path):
                     figures.append(path.name)
+    if plots.plot_ess_by_k(report, out / "ess-by-k.png"):
+        figures.append("ess-by-k.png")
     figures += _aggregate_figures(report, out)
     write_atomic(out / "report.md", render_markdown(report, with_paper, figures))
     write_atomic(out / "tables.csv", tidy_csv(report))

@@ -419,3 +419,27 @@ def test_cli_report_notes_trials_of_other_code(store):
     assert f"computed by code version {code_version()} (robench 0.1.0)" in " ".join(
         same.output.split()
     )
+
+
+def test_ess_by_k_figure_by_hand(store, tmp_path):
+    """The synthetic UOR trials have ESS 1/(k+2) and 10 episodes per iteration; the rule's
+    value for 3 equal-mass episodes at k = 1 is 27/35 (Σw² = 35/81)."""
+    from robench.plots import plot_ess_by_k, rule_ess
+
+    assert rule_ess(3, 1) == pytest.approx(27 / 35, rel=1e-12)
+    for path in Path(store, "syn").glob("*/curve.csv"):  # the last quarter needs progress
+        curve = pd.read_csv(path)
+        curve.assign(progress=curve["iteration"] / len(curve)).to_csv(path, index=False)
+    report = build_report(store, aggregate=False)
+    points = plot_ess_by_k(report, tmp_path / "ess.png")
+    assert list(points) == [("hopper", "db-uor")]  # dr-g and epopt have no k
+    assert points[("hopper", "db-uor")] == [
+        (0.0, pytest.approx(1 / 2), 10),
+        (1.0, pytest.approx(1 / 3), 10),
+        (21.0, pytest.approx(1 / 23), 10),
+    ]
+    assert (tmp_path / "ess.png").stat().st_size > 10_000
+    one_k = {key: v for key, v in TRIALS.items() if key[1] in (None, 1.0)}
+    single = build_report(make_store(tmp_path / "one", one_k), aggregate=False)
+    assert plot_ess_by_k(single, tmp_path / "none.png") == {}
+    assert not (tmp_path / "none.png").exists()
