@@ -1,6 +1,6 @@
 """Learning parity: robench's PPO core beside Stable-Baselines3 PPO + VecNormalize.
 
-Plain Hopper-v5 and HalfCheetah-v5 (and Reacher-v5 with ``--tasks reacher``; no parameters),
+Plain Hopper-v5 and HalfCheetah-v5 (Walker2d-v5 and Reacher-v5 with ``--tasks``; no parameters),
 200k env steps, seeds 2, 4, 6, the same
 settings on both sides: about 2048 env steps per iteration (robench takes complete episodes:
 two 1000-step episodes on Half Cheetah, 2000+ steps on Hopper), minibatch 64, 10 epochs,
@@ -34,7 +34,12 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 import numpy as np
 
-GYM_IDS = {"hopper": "Hopper-v5", "half-cheetah": "HalfCheetah-v5", "reacher": "Reacher-v5"}
+GYM_IDS = {
+    "hopper": "Hopper-v5",
+    "half-cheetah": "HalfCheetah-v5",
+    "walker2d": "Walker2d-v5",
+    "reacher": "Reacher-v5",
+}
 DEFAULT_TASKS = ["hopper", "half-cheetah"]  # Reacher on request: the reduced study's anchor
 STEPS_PER_ITERATION = 2048
 

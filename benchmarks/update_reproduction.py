@@ -36,6 +36,7 @@ BEGIN, END = "<!-- robench-tables:begin -->", "<!-- robench-tables:end -->"
 ANCHORS = {
     "hopper": "learning-float32-2026-12-13.json",
     "half-cheetah": "learning-float32-2026-12-13.json",
+    "walker2d": "learning-walker2d-2026-12-14.json",
     "reacher": "learning-reacher-2026-12-13.json",
 }
 
