@@ -343,10 +343,11 @@ def rule_ess(n: int, k: float) -> float:
 
 def plot_ess_by_k(report: Report, out: str | Path) -> dict:
     """The effective sample size each trained k left the methods trained at several k (UOR),
-    against k: the measured ESS fraction over the last quarter of training (the diagnostics
-    table's, mean over seeds; one marker per task and method), beside the rule's own value
-    for n equal-mass episodes (:func:`rule_ess`) at each round size n of the report, and its
-    limit (2k+1)/(k+1)². No figure when no method was trained at more than one k.
+    against k: the measured ESS fraction over the last quarter of training and the episodes
+    per iteration (the diagnostics table's, mean over seeds; one marker per task and method),
+    beside the rule's own value for n equal-mass episodes (:func:`rule_ess`) at each round
+    size n of the report, and its limit (2k+1)/(k+1)². No figure when no method was trained
+    at more than one k.
 
     Returns:
         ``{(task, method): [(k, ess, episodes per iteration), …]}``.
@@ -360,9 +361,7 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
         if group.train_k.nunique() < 2:
             continue
         for r in group.sort_values("train_k").itertuples():
-            curves = [c for c, _ in _read_curves(_trial_dirs(report, method, task, r.train_k))]
-            sizes = [float(c["episodes"].median()) for c in curves if "episodes" in c]
-            n = int(np.rint(np.median(sizes))) if sizes else 0
+            n = 0 if np.isnan(r.episodes) else int(np.rint(r.episodes))
             points.setdefault((task, method), []).append((float(r.train_k), r.ess_last, n))
     if not points:
         return {}

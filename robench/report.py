@@ -481,6 +481,7 @@ DIAGNOSTIC_COLUMNS = [
     "final_return",
     "final_return_std",
     "env_steps",
+    "episodes",
 ]
 
 
@@ -494,7 +495,8 @@ def training_diagnostics(planned: pd.DataFrame, last: float = 0.25) -> pd.DataFr
     each averaged over the iterations in the last ``last`` of the budget (``progress`` ≥
     1 − last): after EPOpt's warm-up, where MRPO's κ is largest; ``final_return`` (± its std
     over seeds): the mean training return over the last 10% of the iterations (at least
-    one); ``env_steps``: the mean env steps sampled per trial. Trials whose curve lacks the
+    one); ``env_steps``: the mean env steps sampled per trial; ``episodes``: the episodes
+    per iteration (each trial's median, mean over trials). Trials whose curve lacks the
     diagnostics (written before they existed) count only in ``final_return``.
     """
     rows = []
@@ -514,6 +516,7 @@ def training_diagnostics(planned: pd.DataFrame, last: float = 0.25) -> pd.DataFr
             row = {
                 "final_return": float(curve["mean_return"].tail(n_final).mean()),
                 "env_steps": float(curve["env_steps"].iloc[-1]),
+                "episodes": float(curve["episodes"].median()) if "episodes" in curve else np.nan,
             }
             if {"kept_fraction", "ess", "max_weight_share", "progress"} <= set(curve.columns):
                 tail = curve[curve["progress"] >= 1.0 - last]
@@ -541,6 +544,7 @@ def training_diagnostics(planned: pd.DataFrame, last: float = 0.25) -> pd.DataFr
                 "final_return": float(frame["final_return"].mean()),
                 "final_return_std": float(frame["final_return"].std(ddof=0)),
                 "env_steps": float(frame["env_steps"].mean()),
+                "episodes": float(frame["episodes"].mean()),
             }
         )
     out = pd.DataFrame(rows, columns=DIAGNOSTIC_COLUMNS)
