@@ -99,12 +99,17 @@ def learned_markdown(report) -> str:
     )
 
 
+def complete_tasks(report) -> list[str]:
+    """The tasks of ``report`` whose planned trials are all done."""
+    planned = report.planned
+    return [t for t in report.tasks if (planned[planned.task == t]["status"] == "done").all()]
+
+
 def tables_block() -> str:
     """Everything the document embeds from the committed store."""
     report = build_report(STORE)
     notes = "".join(f"> {n}\n\n" for n in report.notes)
-    planned = report.planned
-    complete = [t for t in report.tasks if (planned[planned.task == t]["status"] == "done").all()]
+    complete = complete_tasks(report)
     across = report
     if len(complete) < len(report.tasks):  # a study still running: the tasks all methods have
         across = build_report(STORE, tasks=complete)
@@ -133,7 +138,11 @@ def main() -> int:
         return 1
     DOC.write_text(pattern.sub(lambda _: f"{BEGIN}\n{tables_block()}\n{END}", text))
     folder = ROOT / "docs" / "reproduction"
-    written = write_report_files(build_report(STORE), folder, with_paper=True)
+    report = build_report(STORE)
+    complete = complete_tasks(report)
+    if len(complete) < len(report.tasks):  # while the study runs: the figures of finished tasks
+        report = build_report(STORE, tasks=complete)
+    written = write_report_files(report, folder, with_paper=True)
     stale = [p for p in folder.iterdir() if p.is_file() and p not in set(written)]
     for path in stale:  # a figure of an earlier store that this one does not draw
         path.unlink()
