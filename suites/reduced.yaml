@@ -1,13 +1,11 @@
 # The reduced reproduction (issue 15): what one two-core machine can run in a few hours, at a
-# size where the policies learn. Hopper, Half Cheetah, Walker 2d and Reacher; all six methods;
-# DB-UOR and DF-UOR at k = 0, 1, 21; seeds 2, 4, 6: 4 tasks x (4 + 2 x 3) x 3 seeds = 120 trials
-# (Walker 2d added once the first 90 were done).
+# size where the policies learn. Hopper, Half Cheetah and Reacher; all six methods; DB-UOR and
+# DF-UOR at k = 0, 1, 21; seeds 2, 4, 6: 3 tasks x (4 + 2 x 3) x 3 seeds = 90 trials.
 #
 # - Every method plans the same number of episodes per iteration on a task, so round size
-#   alone orders no method (16 on Hopper, Half Cheetah and Walker 2d: DB-UOR's 4 x 4 blocks,
-#   DF-UOR's 16 clusters of 1; 100 on Reacher: the paper's 10 x 10 blocks and 100 clusters).
-# - Hopper, Half Cheetah and Walker 2d: 10^6 env steps per trial (>= 62 PPO updates of 16
-#   episodes).
+#   alone orders no method (16 on Hopper and Half Cheetah: DB-UOR's 4 x 4 blocks, DF-UOR's
+#   16 clusters of 1; 100 on Reacher: the paper's 10 x 10 blocks and 100 clusters).
+# - Hopper and Half Cheetah: 10^6 env steps per trial (>= 62 PPO updates of 16 episodes).
 # - Reacher: the paper's iteration structure, 100 fifty-step episodes per iteration for 1000
 #   iterations (5 x 10^6 env steps), the paper's Reacher learning rates (Table 5: 5e-4 actor,
 #   6e-4 critic) for every method, and 10 minibatches per epoch (the paper: full batch).
@@ -16,7 +14,7 @@
 #   the authors' test script does.
 # `robench check suites/reduced.yaml` prints what each method does per iteration.
 name: reduced
-tasks: [hopper, half-cheetah, walker2d, reacher]
+tasks: [hopper, half-cheetah, reacher]
 methods:
   dr-u: {episodes_per_round: 16}
   dr-g: {episodes_per_round: 16}
