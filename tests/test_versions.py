@@ -93,7 +93,7 @@ def test_reference_store_is_current_whatever_the_source_bytes(tmp_path, monkeypa
     manifest = json.loads((REFERENCE / "reduced" / "suite.json").read_text())
     # the UOR methods are at version 1 since the ablation (issue 23): their trials, and only
     # theirs, are new ones; at their version 0 the store is the whole plan
-    now = {t.trial_id(): t for t in load_suite(ROOT / "suites" / "reduced.yaml").trials}
+    now = {t.trial_id(): t for t in load_suite(ROOT / "suites" / "reduced-first.yaml").trials}
     assert {t.method for tid, t in now.items() if tid not in manifest["trials"]} == {
         "db-uor",
         "df-uor",
@@ -104,7 +104,7 @@ def test_reference_store_is_current_whatever_the_source_bytes(tmp_path, monkeypa
         monkeypatch.setattr(cls, "advantage_norm", "batch")
     shutil.copytree(REFERENCE / "reduced", tmp_path / "reduced")
     monkeypatch.setattr("robench.trial._SOURCE_HASH", ["edited-bytes"])
-    suite = load_suite(ROOT / "suites" / "reduced.yaml")
+    suite = load_suite(ROOT / "suites" / "reduced-first.yaml")
     summary = run_suite(suite, tmp_path, LocalExecutor(workers=1))
     assert (summary.total, summary.skipped, summary.stale) == (90, 90, 0)
     assert sorted(manifest["trials"]) == sorted(t.trial_id() for t in suite.trials)
