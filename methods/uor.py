@@ -54,6 +54,7 @@ import numpy as np
 from robench.method import Method, MethodConfig
 from robench.metrics import rank_weights
 from robench.params import blocks, grid_counts
+from robench.words import plural
 
 
 def weights_by_rank(group_returns: np.ndarray, group_masses: np.ndarray, k: float) -> np.ndarray:
@@ -198,7 +199,7 @@ class DBUOR(Method):
     def explain(self, iterations: float | None) -> list[str]:
         c = self.config
         where = "a uniform point redrawn in each block" if c.jitter else "each block's centre"
-        return [f"{c.blocks} blocks × {c.episodes_per_block} episode(s), at {where}"]
+        return [f"{c.blocks} blocks × {plural(c.episodes_per_block, 'episode')}, at {where}"]
 
 
 @dataclass

@@ -655,3 +655,19 @@ def test_every_message_of_the_bad_input_corpus_reads_right(tmp_path, text):
     message = result.output.replace(str(path), "SUITE")
     for slip in GRAMMAR_SLIPS:
         assert not re.search(slip, message), f"{slip!r} in {message!r}"
+
+
+@pytest.mark.parametrize(
+    "suite",
+    sorted((Path(__file__).resolve().parent.parent / "suites").glob("*.yaml")),
+    ids=lambda p: p.name,
+)
+def test_what_check_says_of_every_shipped_suite_reads_right(suite):
+    """The plan of each shipped suite (what each method does per iteration, the test sets and
+    the held-out curve) makes none of the grammar slips."""
+    import re
+
+    result = CliRunner().invoke(app, ["check", str(suite), "--no-trials", "--no-plugins"])
+    assert result.exit_code == 0, result.output
+    for slip in GRAMMAR_SLIPS:
+        assert not re.search(slip, result.output), f"{slip!r} in {result.output!r}"
