@@ -48,6 +48,8 @@ __all__ = [
     "aggregate_table",
     "average_probability_of_improvement",
     "bootstrap_replicates",
+    "iqm_difference",
+    "iqm_difference_interval",
     "iqm_interval",
     "mean_interval",
     "normalize_scores",
@@ -312,8 +314,22 @@ def performance_profile(scores: Scores, taus: Sequence[float] | np.ndarray) -> n
 # ---------------------------------------------------------------------------------------------
 # stratified bootstrap
 
+
+def iqm_difference(x: Scores, y: Scores) -> float:
+    """:func:`aggregate_iqm` of X minus that of Y (both on the same tasks): how far X's
+    interquartile mean lies above Y's, in normalised score."""
+    xs, ys = _runs(x, "x"), _runs(y, "y")
+    _same_tasks([xs, ys], ["x", "y"])
+    return float(_iqm_batched(_one(xs))[0] - _iqm_batched(_one(ys))[0])
+
+
+def _iqm_difference_batched(xs: list[np.ndarray], ys: list[np.ndarray]) -> np.ndarray:
+    return _iqm_batched(xs) - _iqm_batched(ys)
+
+
 _BATCHED: dict[Callable, Callable] = {
     aggregate_iqm: _iqm_batched,
+    iqm_difference: _iqm_difference_batched,
     aggregate_mean: _mean_batched,
     average_probability_of_improvement: _poi_batched,
 }
@@ -455,6 +471,14 @@ def probability_of_improvement_interval(
     return stratified_bootstrap(
         average_probability_of_improvement, x, y, reps=reps, seed=seed, confidence=confidence
     )
+
+
+def iqm_difference_interval(
+    x: Scores, y: Scores, *, reps: int = 2000, seed: Seed = 0, confidence: float = 0.95
+) -> Estimate:
+    """:func:`iqm_difference` of X over Y with its interval; X's and Y's runs are resampled
+    independently within each task, as for the probability of improvement."""
+    return stratified_bootstrap(iqm_difference, x, y, reps=reps, seed=seed, confidence=confidence)
 
 
 def performance_profile_interval(

@@ -1,0 +1,191 @@
+"""Claims tested against a study: each a comparison of methods on one metric across tasks, with
+a verdict worded no stronger than its confidence intervals allow.
+
+A :class:`Claim` says that some methods beat (``kind="better"``) or match (``kind="not worse"``)
+a set of comparators on a metric of the report's tables (``E0``, ``E1``, ``E21``, ``worst10``,
+UOR methods with their trials at the metric's k, as in the tables). :func:`assess_claims`
+measures it on the normalised scores of the statistics across tasks, for each claimant method
+against the *strongest* comparator on that test set and metric (the highest IQM):
+
+- the difference of the two IQMs, with its 95% stratified-bootstrap interval (each method's
+  runs resampled within each task, independently of the other's);
+- the probability that a run of the method beats a run of the comparator (averaged over tasks)
+  with its interval.
+
+The verdict (:func:`verdict`) is read off these intervals:
+
+- ``better``: *supported* when both intervals lie above no effect (difference > 0 and
+  P(improvement) > 0.5); *contradicted* when both lie below it; otherwise *inconclusive* when
+  the point estimate favours the claim and *not supported at this budget* when it does not.
+- ``not worse`` (non-inferiority within ``margin`` of normalised score): *supported* when the
+  difference's interval lies above ``-margin``; *contradicted* when it lies below ``-margin``;
+  otherwise *inconclusive* or *not supported at this budget* as above.
+
+Choosing the strongest comparator on the same data favours the comparator a little; the table
+names it. Nothing here knows a method by name: the claims come from the caller.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+
+from robench import aggregate
+from robench.report.tables import Report
+
+__all__ = ["CLAIM_COLUMNS", "VERDICTS", "Claim", "assess_claims", "verdict"]
+
+VERDICTS = ("supported", "contradicted", "inconclusive", "not supported at this budget")
+
+CLAIM_COLUMNS = (
+    "claim",
+    "test_set",
+    "metric",
+    "method",
+    "comparator",
+    "diff",
+    "diff_lo",
+    "diff_hi",
+    "p_improve",
+    "p_lo",
+    "p_hi",
+    "n_tasks",
+    "verdict",
+)
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of a paper, as a comparison across tasks.
+
+    Attributes:
+        name: How the claim reads ("UOR-RL is best on E_1 (Table 2)").
+        metric: The table metric it is about: ``E0``, ``E1``, ``E21`` (any ``E<k>`` the report
+            has) or ``worst10``.
+        methods: The methods that make the claim; each is assessed on its own.
+        against: The comparators; each method is compared with the strongest of them (the
+            highest IQM on the test set and metric).
+        kind: ``better`` (the methods beat the comparators) or ``not worse`` (they are within
+            ``margin`` of them: "competitive").
+        margin: For ``not worse``: how far below the comparator, in normalised score (1 = the
+            high reference's gain over the low one), still counts as competitive.
+        test_sets: The test sets it is assessed on (all of the report's when empty).
+    """
+
+    name: str
+    metric: str
+    methods: tuple[str, ...]
+    against: tuple[str, ...]
+    kind: Literal["better", "not worse"] = "better"
+    margin: float = 0.0
+    test_sets: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("better", "not worse"):
+            raise ValueError(f"claim {self.name!r}: kind must be 'better' or 'not worse'")
+        if self.margin < 0:
+            raise ValueError(f"claim {self.name!r}: margin must be >= 0, got {self.margin}")
+        if not self.methods or not self.against:
+            raise ValueError(f"claim {self.name!r}: give at least one method and one comparator")
+        if set(self.methods) & set(self.against):
+            raise ValueError(f"claim {self.name!r}: a method cannot be its own comparator")
+
+
+def verdict(
+    kind: str,
+    diff: float,
+    diff_lo: float,
+    diff_hi: float,
+    p_lo: float,
+    p_hi: float,
+    margin: float = 0.0,
+) -> str:
+    """The verdict of one comparison (see the module's docstring for the rule)."""
+    if not np.isfinite([diff, diff_lo, diff_hi]).all():
+        return "inconclusive"
+    if kind == "better":
+        if diff_lo > 0 and p_lo > 0.5:
+            return "supported"
+        if diff_hi < 0 and p_hi < 0.5:
+            return "contradicted"
+        return "inconclusive" if diff > 0 else "not supported at this budget"
+    if kind == "not worse":
+        if diff_lo > -margin:
+            return "supported"
+        if diff_hi < -margin:
+            return "contradicted"
+        return "inconclusive" if diff > -margin else "not supported at this budget"
+    raise ValueError(f"kind must be 'better' or 'not worse', got {kind!r}")
+
+
+def _scores(frame: pd.DataFrame, method: str) -> dict[str, np.ndarray]:
+    rows = frame[frame.method == method]
+    return {t: g["score"].to_numpy(float) for t, g in rows.groupby("task", sort=True)}
+
+
+def _common(x: dict, y: dict) -> tuple[dict, dict]:
+    tasks = sorted(set(x) & set(y))
+    return {t: x[t] for t in tasks}, {t: y[t] for t in tasks}
+
+
+def assess_claims(
+    report: Report, claims: Sequence[Claim], *, reps: int = 2000, seed: int = 0
+) -> pd.DataFrame:
+    """One row per claim, test set and claimant method (:data:`CLAIM_COLUMNS`), from the
+    report's normalised scores (its statistics across tasks); a method or comparator without
+    scores on a test set and metric gives no row. Intervals are 95%, from ``reps``
+    stratified-bootstrap replicates seeded per row (the same store gives the same table)."""
+    normalised = report.normalised
+    rows = []
+    for claim in claims:
+        sets = claim.test_sets or tuple(report.test_sets)
+        for test_set in sets:
+            frame = normalised[
+                (normalised.test_set == test_set) & (normalised.metric == claim.metric)
+            ]
+            if frame.empty:
+                continue
+            rivals = {m: _scores(frame, m) for m in claim.against}
+            rivals = {m: s for m, s in rivals.items() if s}
+            if not rivals:
+                continue
+            for method in claim.methods:
+                mine = _scores(frame, method)
+                if not mine:
+                    continue
+                # the strongest comparator on the tasks this method has
+                best, best_iqm = None, -np.inf
+                for rival, theirs in rivals.items():
+                    _, y = _common(mine, theirs)
+                    if y and aggregate.aggregate_iqm(y) > best_iqm:
+                        best, best_iqm = rival, aggregate.aggregate_iqm(y)
+                if best is None:
+                    continue
+                x, y = _common(mine, rivals[best])
+                stream = aggregate._stream(seed, "claim", claim.metric, test_set, method, best)
+                d = aggregate.iqm_difference_interval(x, y, reps=reps, seed=stream)
+                p = aggregate.probability_of_improvement_interval(x, y, reps=reps, seed=stream)
+                rows.append(
+                    {
+                        "claim": claim.name,
+                        "test_set": test_set,
+                        "metric": claim.metric,
+                        "method": method,
+                        "comparator": best,
+                        "diff": d.point,
+                        "diff_lo": d.low,
+                        "diff_hi": d.high,
+                        "p_improve": p.point,
+                        "p_lo": p.low,
+                        "p_hi": p.high,
+                        "n_tasks": len(x),
+                        "verdict": verdict(
+                            claim.kind, d.point, d.low, d.high, p.low, p.high, claim.margin
+                        ),
+                    }
+                )
+    return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))

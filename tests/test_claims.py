@@ -1,0 +1,100 @@
+"""The claims table: the IQM difference and P(improvement) by hand on crafted scores, the
+comparator it picks, and the verdict rule at its edges."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import pandas as pd
+import pytest
+
+from robench import aggregate
+from robench.report.claims import Claim, assess_claims, verdict
+
+
+def frame(scores: dict[str, dict[str, list[float]]], metric: str = "E1") -> SimpleNamespace:
+    """A report stand-in whose normalised scores are ``{method: {task: [scores]}}``."""
+    rows = [
+        {"test_set": "in-range", "metric": metric, "task": t, "method": m, "score": s}
+        for m, tasks in scores.items()
+        for t, values in tasks.items()
+        for s in values
+    ]
+    return SimpleNamespace(normalised=pd.DataFrame(rows), test_sets=["in-range"])
+
+
+def test_iqm_difference_by_hand():
+    # x pooled over two tasks of 4 runs: 0, 1, 2, 3 | 4, 5, 6, 7 -> the middle half 2..5 -> 3.5
+    # y: all 1 -> 1; difference 2.5
+    x = {"a": [0, 1, 2, 3], "b": [4, 5, 6, 7]}
+    y = {"a": [1, 1, 1, 1], "b": [1, 1, 1, 1]}
+    assert aggregate.iqm_difference(x, y) == pytest.approx(2.5)
+    est = aggregate.iqm_difference_interval(y, y, reps=200)
+    assert (est.point, est.low, est.high) == (0.0, 0.0, 0.0)
+
+
+def test_a_clear_win_is_supported_and_names_the_strongest_comparator():
+    report = frame(
+        {
+            "uor": {"a": [2.0, 2.0, 2.0], "b": [2.0, 2.0, 2.0]},
+            "weak": {"a": [0.0, 0.0, 0.0], "b": [0.0, 0.0, 0.0]},
+            "strong": {"a": [1.0, 1.0, 1.0], "b": [1.0, 1.0, 1.0]},
+        }
+    )
+    claim = Claim("uor best", "E1", ("uor",), ("weak", "strong"))
+    row = assess_claims(report, [claim], reps=200).iloc[0]
+    assert row.comparator == "strong"
+    assert (row["diff"], row.diff_lo, row.diff_hi) == (1.0, 1.0, 1.0)
+    assert (row.p_improve, row.p_lo, row.p_hi) == (1.0, 1.0, 1.0)
+    assert row.n_tasks == 2 and row.verdict == "supported"
+
+
+def test_a_clear_loss_is_contradicted_and_a_mixed_result_is_not():
+    lose = frame({"uor": {"a": [0.0, 0.1, 0.2]}, "base": {"a": [1.0, 1.1, 1.2]}})
+    row = assess_claims(lose, [Claim("c", "E1", ("uor",), ("base",))], reps=200).iloc[0]
+    assert row["diff"] == pytest.approx(-1.0) and row.p_improve == 0.0
+    assert row.verdict == "contradicted"
+    # interleaved runs: P(improvement) = (#{x > y} + ties / 2) / 9 = 5 / 9 by hand
+    mixed = frame({"uor": {"a": [0.0, 0.5, 1.0]}, "base": {"a": [0.1, 0.4, 0.9]}})
+    row = assess_claims(mixed, [Claim("c", "E1", ("uor",), ("base",))], reps=200).iloc[0]
+    assert row.p_improve == pytest.approx(5 / 9)
+    assert row["diff"] == pytest.approx(0.5 - 1.4 / 3)  # 3 runs: the IQM cuts none
+    assert row.diff_lo < 0 < row.diff_hi
+    assert row.verdict == "inconclusive"  # the point favours the claim, the interval does not
+
+
+def test_not_worse_within_the_margin_is_supported():
+    report = frame({"uor": {"a": [0.95] * 4}, "base": {"a": [1.0] * 4}}, metric="E0")
+    close = Claim("competitive", "E0", ("uor",), ("base",), kind="not worse", margin=0.1)
+    assert assess_claims(report, [close], reps=100).iloc[0].verdict == "supported"
+    strict = Claim("competitive", "E0", ("uor",), ("base",), kind="not worse", margin=0.01)
+    assert assess_claims(report, [strict], reps=100).iloc[0].verdict == "contradicted"
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (("better", 0.2, 0.01, 0.4, 0.51, 0.9), "supported"),
+        (("better", 0.2, 0.01, 0.4, 0.5, 0.9), "inconclusive"),  # P's CI reaches 0.5
+        (("better", 0.2, 0.0, 0.4, 0.6, 0.9), "inconclusive"),  # the difference's reaches 0
+        (("better", -0.2, -0.4, 0.1, 0.1, 0.6), "not supported at this budget"),
+        (("better", 0.0, -0.1, 0.1, 0.3, 0.7), "not supported at this budget"),
+        (("better", -0.2, -0.4, -0.01, 0.1, 0.49), "contradicted"),
+        (("better", -0.2, -0.4, -0.01, 0.1, 0.5), "not supported at this budget"),
+        (("not worse", -0.05, -0.09, 0.0, 0.3, 0.6, 0.1), "supported"),
+        (("not worse", -0.05, -0.2, 0.0, 0.3, 0.6, 0.1), "inconclusive"),
+        (("not worse", -0.15, -0.2, 0.0, 0.3, 0.6, 0.1), "not supported at this budget"),
+        (("not worse", -0.3, -0.4, -0.11, 0.0, 0.2, 0.1), "contradicted"),
+    ],
+)
+def test_the_verdict_rule_at_its_edges(args, expected):
+    assert verdict(*args) == expected
+
+
+def test_a_claim_without_scores_gives_no_row_and_bad_claims_say_why():
+    report = frame({"base": {"a": [1.0]}})
+    assert assess_claims(report, [Claim("c", "E1", ("uor",), ("base",))]).empty
+    with pytest.raises(ValueError, match="its own comparator"):
+        Claim("c", "E1", ("uor",), ("uor", "base"))
+    with pytest.raises(ValueError, match="kind"):
+        Claim("c", "E1", ("uor",), ("base",), kind="best")  # type: ignore[arg-type]
