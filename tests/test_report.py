@@ -327,7 +327,8 @@ def test_training_diagnostics_by_hand(store, tmp_path):
     row = d[(d.method == "db-uor") & (d.train_k == 0.0)].iloc[0]
     assert row.trials == 2 and np.isnan(row.kept_last)
     assert row.final_return == pytest.approx(1000.3)  # mean of 1000.2 and 1000.4
-    assert row.final_return_std == pytest.approx(0.1)
+    # the sample std (ddof 1), as the tables': |1000.4 - 1000.2| / sqrt(2)
+    assert row.final_return_std == pytest.approx(0.2 / np.sqrt(2))
     assert row.env_steps == 500
     # one trial with 8 iterations whose diagnostics change over the budget
     (path,) = Path(store, "syn").glob("epopt*/curve.csv")
@@ -354,9 +355,7 @@ def test_training_diagnostics_by_hand(store, tmp_path):
     assert (row.entropy_start, row.entropy_last, row.entropy_rose) == (4.0, 5.5, 1)
     report = build_report(store, aggregate=False)
     text = diagnostics_markdown(report)
-    assert (
-        "| hopper | EPOpt | 1 | 0.80 | 0.20 | 0.15 | 0.60 | 4.0→5.5! | 40.0 ± 0.0 | 800 |" in text
-    )
+    assert "| hopper | EPOpt | 1 | 0.80 | 0.20 | 0.15 | 0.60 | 4.0→5.5! | 40.0 | 800 |" in text
     assert (
         "epopt on hopper: the policy's entropy rose over training in 1 of 1 trial "
         "(4.0 → 5.5 on average): a failed optimisation" in " ".join(report.notes)

@@ -101,7 +101,7 @@ def training_diagnostics(planned: pd.DataFrame, last: float = 0.25) -> pd.DataFr
                     int(frame["entropy_rose"].sum()) if "entropy_rose" in frame else 0
                 ),
                 "final_return": float(frame["final_return"].mean()),
-                "final_return_std": float(frame["final_return"].std(ddof=0)),
+                "final_return_std": float(frame["final_return"].std(ddof=1)),  # as the tables
                 "env_steps": float(frame["env_steps"].mean()),
                 "episodes": float(frame["episodes"].mean()),
             }

@@ -95,9 +95,11 @@ def _sections(report: Report, with_paper: bool) -> list[dict]:
             {
                 "heading": "Statistics per task",
                 "anchor": _anchor(f"{anchor} statistics"),
-                "explain": "Interquartile mean over seeds with a 95% percentile-bootstrap CI, "
-                "and P(improvement over DR-G): the probability that a random seed of the "
-                "method scores above a random seed of DR-G.",
+                "explain": render._stat_words(sub)[0].upper()
+                + render._stat_words(sub)[1:]
+                + " with a 95% percentile-bootstrap CI, and P(improvement over DR-G): the "
+                "probability that a random seed of the method scores above a random seed of "
+                "DR-G.",
                 "tables": [_table(*render._stats_rows(sub, m), title=m) for m in sub.metrics],
             }
         )

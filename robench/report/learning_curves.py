@@ -82,7 +82,7 @@ def plot_validation_curves(report: Report, task: str, out: str | Path) -> dict:
             by_point = frame.groupby("point")
             x = by_point["env_steps"].mean().to_numpy()
             mean = by_point["value"].mean().to_numpy()
-            std = by_point["value"].std(ddof=0).fillna(0.0).to_numpy()
+            std = by_point["value"].std(ddof=1).fillna(0.0).to_numpy()  # as the tables
             color = f"C{report.methods.index(method) % 10}"
             label = method_label(method) + ("" if k is None else f" (k={k:g})")
             ax.plot(x, mean, marker="o", markersize=3, label=label, color=color)

@@ -190,6 +190,22 @@ def _stats_rows(report: Report, metric: str) -> tuple[list[str], list[list[str]]
     return header, body
 
 
+def _stat_name(report: Report) -> str:
+    """What the per-task statistic is: ``IQM``, ``mean`` (fewer than 4 seeds everywhere) or
+    ``IQM (mean below 4 seeds)``."""
+    names = set(report.stats["statistic"]) if "statistic" in report.stats else {"IQM"}
+    if names <= {"IQM"}:
+        return "IQM"
+    return "mean" if names == {"mean"} else "IQM (mean below 4 seeds)"
+
+
+def _stat_words(report: Report) -> str:
+    return {
+        "IQM": "interquartile mean over seeds",
+        "mean": "mean over seeds (with fewer than 4 seeds the IQM trims none: it is the mean)",
+    }.get(_stat_name(report), "interquartile mean over seeds (their mean below 4 seeds)")
+
+
 def _set_title(name: str) -> str:
     return TEST_SET_TITLES.get(name, f"test set {name}")
 
@@ -274,7 +290,7 @@ def _render_rich_one(report: Report, console, with_paper: bool, full: bool = Tru
         print_fitted(console, header, body, _title(metric))
     if full:
         header, body = _stats_rows(report, "E1")
-        title = "E_1: IQM over seeds [95% bootstrap CI], P(improvement over DR-G)"
+        title = f"E_1: {_stat_name(report)} over seeds [95% bootstrap CI], P(improvement over DR-G)"
         print_fitted(console, header, body, title)
     _render_rich_aggregate(report, console)
 
@@ -455,7 +471,7 @@ def _tables_markdown_one(report: Report, with_paper: bool, level: str) -> str:
     out += [
         f"{level} Statistics",
         "",
-        "Per task: interquartile mean over seeds with a 95% percentile-bootstrap CI "
+        f"Per task: {_stat_words(report)} with a 95% percentile-bootstrap CI "
         "(seeds resampled, seeded), and P(improvement over DR-G): the probability that a "
         "random seed of the method scores above a random seed of DR-G.",
         "",
@@ -499,7 +515,8 @@ DIAGNOSTICS_EXPLANATION = (
     "the kept fraction, the effective sample size (Σw)²/Σw² as a fraction of the episodes "
     "and the largest episode's share of the weight; entropy, the policy's entropy in the "
     "first iteration → in the last quarter (a rise marks a failed optimisation); return, the "
-    "training return over the last 10% of the iterations (± std over seeds); steps, env "
+    "training return over the last 10% of the iterations (± the sample std over seeds, "
+    "ddof 1, as in the tables); steps, env "
     "steps sampled per trial."
 )
 
@@ -540,7 +557,8 @@ def _diagnostic_rows(report: Report) -> tuple[list[str], list[list[str]]]:
                 if pd.isna(r.entropy_start)
                 else f"{r.entropy_start:.1f}→{r.entropy_last:.1f}"
                 + ("!" if r.entropy_rose else ""),
-                f"{num(r.final_return)} ± {num(r.final_return_std)}",
+                num(r.final_return)
+                + ("" if pd.isna(r.final_return_std) else f" ± {num(r.final_return_std)}"),
                 f"{r.env_steps / 1e6:.2f}M" if r.env_steps >= 1e5 else f"{r.env_steps:,.0f}",
             ]
         )

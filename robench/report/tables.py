@@ -222,7 +222,9 @@ def _select_k(available: list[float], wanted: float) -> float:
 @dataclass
 class Report:
     """Tidy results: ``table`` (task, method, train_k, metric, mean, std, n, planned, failed,
-    test_set) and ``stats`` (task, method, metric, iqm, ci_low, ci_high, p_improve, test_set).
+    test_set) and ``stats`` (task, method, metric, statistic, iqm, ci_low, ci_high, p_improve,
+    test_set; ``iqm`` is the IQM over seeds, or their mean where ``statistic`` says so: below 4
+    seeds).
     ``test_sets`` lists the sets reported, the paper's (``in-range``) first.
 
     The statistics across tasks: ``aggregate`` (test_set, metric and the columns of
@@ -332,8 +334,14 @@ def per_task_tables(
             for method, values in per_method.items():
                 if len(values) == 0:
                     continue
+                # the IQM trims whole runs: with fewer than 4 seeds it cuts none and is the
+                # mean, so call it that
+                name = "IQM" if len(values) >= 4 else "mean"
                 point, lo, hi = metrics.bootstrap_ci(
-                    values, metrics.iqm, rng=rng, n_resamples=n_resamples
+                    values,
+                    metrics.iqm if name == "IQM" else np.mean,
+                    rng=rng,
+                    n_resamples=n_resamples,
                 )
                 p = (
                     metrics.probability_of_improvement(values, base)
@@ -345,6 +353,7 @@ def per_task_tables(
                         "task": task,
                         "method": method,
                         "metric": metric,
+                        "statistic": name,
                         "iqm": point,
                         "ci_low": lo,
                         "ci_high": hi,
