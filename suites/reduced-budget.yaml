@@ -2,8 +2,9 @@
 # with budget? Half Cheetah (every episode is 1000 steps, so a budget in steps is a budget in
 # iterations), DR-G and both UOR methods at k = 1 and 21, seeds 2 and 4: 5 x 2 = 10 trials of
 # 8 x 10^6 env steps (500 iterations of 16 episodes), with the second edition's settings
-# (suites/reduced.yaml) otherwise. The held-out curve at every 5% of the budget, 20 episodes a
-# point: 20 x 20 x 1000 = 4 x 10^5 steps, 5% of the training steps. Store:
+# (suites/reduced.yaml) otherwise. The held-out curve at every 1/16 of the budget (5 x 10^5 env
+# steps), so that its second point is the second edition's budget of 10^6 steps; 20 episodes a
+# point: 16 x 20 x 1000 = 3.2 x 10^5 steps, 4% of the training steps. Store:
 # results/reference/reduced-budget.
 name: reduced-budget
 tasks: [half-cheetah]
@@ -23,4 +24,4 @@ evaluation:
   deterministic: false
   grid_cells: 10
   grid_per_cell: 1
-  curve: {every: 0.05, size: 20}
+  curve: {every: 0.0625, size: 20}
