@@ -23,7 +23,13 @@ from robench.report.names import method_label, task_label
 from robench.report.plots import CURVE_PANELS, _plt, _trial_dirs, _uor_k, save_panels
 from robench.report.tables import Report, metric_value
 
-__all__ = ["VALIDATION_FILE", "plot_validation_aggregate", "plot_validation_curves", "points"]
+__all__ = [
+    "VALIDATION_FILE",
+    "plot_validation_aggregate",
+    "plot_validation_curves",
+    "points",
+    "validation_aggregate",
+]
 
 VALIDATION_FILE = "validation.csv"
 PANEL_METRICS = {"mean_return": ("E0", 0.0), "e1": ("E1", 1.0), "worst10": ("worst10", None)}
@@ -113,26 +119,26 @@ def _reference(report: Report, metric: str, task: str) -> tuple[float, float] | 
     return (low, high) if np.isfinite(low) and np.isfinite(high) and high != low else None
 
 
-def plot_validation_aggregate(
-    report: Report, out: str | Path, *, reps: int = 2000, seed: int = 0
-) -> dict:
-    """Across tasks: the IQM of normalised validation scores against the share of the budget,
-    with 95% stratified-bootstrap CIs (tasks are the strata, seeds the runs), per method and
-    metric. A task enters a method's curve when it has a reference (the in-range test set's)
-    and that method's points; a point is drawn when every such task reached it.
+def validation_aggregate(
+    report: Report, *, reps: int = 2000, seed: int = 0
+) -> dict[str, dict[str, pd.DataFrame]]:
+    """Across tasks: the IQM of normalised validation scores at each share of the budget, with
+    its 95% stratified-bootstrap CI (tasks are the strata, seeds the runs), per metric and
+    method. A task enters a method's curve when it has a reference (the in-range test set's)
+    and that method's points; a share is kept when every such task reached it.
 
     Returns:
-        ``{method: {metric: (points, 3) array of (iqm, low, high)}}``; ``{}`` without data.
+        ``{metric: {method: frame}}``, each frame with columns ``share``, ``iqm``, ``low``,
+        ``high`` and ``tasks``, the metrics of :data:`CURVE_PANELS`' panels (UOR methods at
+        each panel's k); ``{}`` without references.
     """
     from robench.aggregate import iqm_interval
 
+    out: dict[str, dict[str, pd.DataFrame]] = {}
     if report.references.empty:
-        return {}
-    plt = _plt()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=100)
-    drawn: dict = {}
-    for ax, (col, panel_k, title) in zip(axes, CURVE_PANELS):
-        metric, _ = PANEL_METRICS[col]
+        return out
+    for _col, panel_k, _title in CURVE_PANELS:
+        metric, _ = PANEL_METRICS[_col]
         for method in report.methods:
             per_task = {}
             for task in report.tasks:
@@ -152,20 +158,43 @@ def plot_validation_aggregate(
             for share in shares:
                 scores = {t: f.loc[share].dropna().to_numpy() for t, f in per_task.items()}
                 est = iqm_interval(scores, reps=reps, seed=seed)
-                rows.append((est.point, est.low, est.high))
-            if not rows:
-                continue
-            values = np.array(rows)
+                rows.append((share, est.point, est.low, est.high, len(per_task)))
+            if rows:
+                out.setdefault(metric, {})[method] = pd.DataFrame(
+                    rows, columns=["share", "iqm", "low", "high", "tasks"]
+                )
+    return out
+
+
+def plot_validation_aggregate(
+    report: Report, out: str | Path, *, reps: int = 2000, seed: int = 0
+) -> dict:
+    """:func:`validation_aggregate` drawn: one panel per metric, the IQM against the share of
+    the budget with its 95% CI band, per method.
+
+    Returns:
+        ``{method: {metric: (points, 3) array of (iqm, low, high)}}``; ``{}`` without data.
+    """
+    data = validation_aggregate(report, reps=reps, seed=seed)
+    if not data:
+        return {}
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=100)
+    drawn: dict = {}
+    for ax, (col, _panel_k, title) in zip(axes, CURVE_PANELS):
+        metric, _ = PANEL_METRICS[col]
+        for method, frame in data.get(metric, {}).items():
+            values = frame[["iqm", "low", "high"]].to_numpy()
             color = f"C{report.methods.index(method) % 10}"
             ax.plot(
-                shares,
+                frame["share"],
                 values[:, 0],
                 marker="o",
                 markersize=3,
                 color=color,
                 label=method_label(method),
             )
-            ax.fill_between(shares, values[:, 1], values[:, 2], alpha=0.2, color=color)
+            ax.fill_between(frame["share"], values[:, 1], values[:, 2], alpha=0.2, color=color)
             drawn.setdefault(method, {})[metric] = values
         ax.set_title(f"{title}: IQM across tasks")
         ax.set_xlabel("share of the training budget")
