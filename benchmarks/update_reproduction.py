@@ -1,37 +1,77 @@
-"""Regenerate the numbers of docs/REPRODUCTION.md and its figures from the committed store.
+"""Regenerate docs/REPRODUCTION.md, its figures and the first edition's record from the stores.
 
-    python benchmarks/update_reproduction.py   # rewrites the generated block, docs/reproduction/
+    python benchmarks/update_reproduction.py            # the second edition and the record
+    python benchmarks/update_reproduction.py --no-figures
 
-The block between the markers is exactly what ``tests/test_reproduction.py`` regenerates and
-compares, so the document cannot drift from the data. It holds the report's notes, the tables
-beside the paper's for every test set, the statistics across tasks, what each method did in
-training, and each method's final training return beside the plain-PPO anchor of
-``benchmarks/learning.py``. The same numbers come from
-``robench report --results results/reference/reduced --paper --out docs/reproduction``.
+**The second edition** (``docs/REPRODUCTION.md``) is rendered whole from its template,
+``benchmarks/reproduction/template.md``: every ``{{ name }}`` there is filled from the stores
+``results/reference/reduced-2`` (``suites/reduced.yaml``) and ``results/reference/reduced-budget``
+(``suites/reduced-budget.yaml``) by :func:`facts`. The template's own prose holds no measured
+number (``tests/test_reproduction.py`` checks that it has no decimal figure outside the settings
+it names), so every figure the page states comes from the stores, and the test renders the page
+again and compares it with the committed one.
+
+**The first edition** (``docs/reproduction-first-edition.md``, store
+``results/reference/reduced``, ``suites/reduced-first.yaml``) stays as a record: its tables
+block and its corrections block (what a review of its prose against its store found) are
+regenerated the same way.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import re
 import sys
+from datetime import datetime, timedelta
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
-from robench.report import build_report, method_label
+from robench.report import build_report, method_label, task_label
+from robench.report.claims import Claim, assess_claims
 from robench.report.files import write_report_files
-from robench.report.render import (
-    aggregate_markdown,
-    diagnostics_markdown,
-    tables_markdown,
+from robench.report.learning_curves import (
+    PANEL_METRICS,
+    plot_validation_curves,
+    points,
+    validation_aggregate,
 )
+from robench.report.plots import CURVE_PANELS, _uor_k
+from robench.report.render import aggregate_markdown, diagnostics_markdown, tables_markdown
 
 ROOT = Path(__file__).resolve().parent.parent
-STORE = ROOT / "results" / "reference" / "reduced"
-MINI_STORE = ROOT / "results" / "reference" / "mini"  # the first run, kept as a record
+STORE = ROOT / "results" / "reference" / "reduced-2"
+BUDGET_STORE = ROOT / "results" / "reference" / "reduced-budget"
+FIRST_STORE = ROOT / "results" / "reference" / "reduced"  # the first edition, a record
+MINI_STORE = ROOT / "results" / "reference" / "mini"  # the first run, a record
+TEMPLATE = ROOT / "benchmarks" / "reproduction" / "template.md"
 DOC = ROOT / "docs" / "REPRODUCTION.md"
+FIGURES = ROOT / "docs" / "reproduction"
+FIRST_DOC = ROOT / "docs" / "reproduction-first-edition.md"
+FIRST_FIGURES = ROOT / "docs" / "reproduction-first"
 BEGIN, END = "<!-- robench-tables:begin -->", "<!-- robench-tables:end -->"
+ERRATA_BEGIN, ERRATA_END = "<!-- robench-errata:begin -->", "<!-- robench-errata:end -->"
+PLACEHOLDER = re.compile(r"\{\{\s*([a-z0-9_]+)\s*\}\}")
+
+BASELINES = ("dr-u", "dr-g", "epopt", "mrpo")
+UOR = ("db-uor", "df-uor")
+NON_INFERIORITY_MARGIN = 0.1
+"""How far below the strongest baseline, in normalised score (1 = DR-G's gain over the random
+policy), still counts as "competitive" for the E_0 claim."""
+CLAIMS = (
+    Claim("best on E_1 (Table 2)", "E1", UOR, BASELINES),
+    Claim(
+        "competitive on the average return E_0 (Table 3)",
+        "E0",
+        UOR,
+        BASELINES,
+        kind="not worse",
+        margin=NON_INFERIORITY_MARGIN,
+    ),
+    Claim("best on the worst 10% (Table 4)", "worst10", UOR, BASELINES),
+)
 # plain PPO on each plain v5 env, 200k steps, six seeds (benchmarks/learning.py, robench side)
 ANCHORS = {
     "hopper": "learning-float32-2026-12-13.json",
@@ -39,6 +79,222 @@ ANCHORS = {
     "walker2d": "learning-walker2d-2026-12-14.json",
     "reacher": "learning-reacher-2026-12-13.json",
 }
+SHARES = (0.1, 0.5, 1.0)  # the held-out curve's points the tables print
+
+
+# ---------------------------------------------------------------------------------------------
+# numbers as the page writes them
+
+
+def num(x: float) -> str:
+    """A return or score: 3 significant figures below 100, whole numbers above, − for minus."""
+    if x is None or not np.isfinite(x):
+        return "–"
+    text = f"{x:.0f}" if abs(x) >= 100 else f"{x:.3g}" if abs(x) >= 1 else f"{x:.2f}"
+    return text.replace("-", "−")
+
+
+def ci(point: float, low: float, high: float) -> str:
+    return f"{num(point)} [{num(low)}, {num(high)}]"
+
+
+def duration(seconds: float) -> str:
+    h, m = divmod(round(seconds / 60), 60)
+    return f"{h} h {m:02d} min" if h else f"{m} min"
+
+
+def md_table(header: list[str], body: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in body])
+
+
+# ---------------------------------------------------------------------------------------------
+# the store's own record
+
+
+def trial_records(store: Path) -> list[dict]:
+    out = []
+    for path in sorted(store.glob("*/trial.json")):
+        if (path.parent / "DONE").exists():
+            out.append(json.loads(path.read_text()))
+    return out
+
+
+def status_facts(report, store: Path, name: str) -> dict[str, str]:
+    """How far a study got: trials done of planned, worker time, span, steps and rates."""
+    planned = report.planned
+    done = int((planned.status == "done").sum())
+    records = trial_records(store)
+    work = sum(r["train_seconds"] + r["eval_seconds"] for r in records)
+    steps = sum(r["env_steps"] for r in records)
+    train = sum(r["train_seconds"] for r in records)
+    ends = [datetime.fromisoformat(r["provenance"]["date"]) for r in records]
+    starts = [
+        e - timedelta(seconds=r["train_seconds"] + r["eval_seconds"]) for e, r in zip(ends, records)
+    ]
+    rates = {}
+    for task in report.tasks:
+        mine = [r for r in records if r["spec"]["task"].split("-v")[0] == task]
+        t = sum(r["train_seconds"] for r in mine)
+        if t:
+            rates[task] = sum(r["env_steps"] for r in mine) / t
+    cores = sorted({str(r.get("versions", {}).get("core", "?")) for r in records})
+    methods: dict[str, set] = {m: set() for m in report.methods}
+    for r in records:
+        methods.setdefault(r["spec"]["method"], set()).add(str(r.get("versions", {}).get("method")))
+    versions = (
+        f"core {', '.join(cores)}; methods "
+        + ", ".join(f"{method_label(m)} {'/'.join(sorted(v))}" for m, v in methods.items() if v)
+        if records
+        else "–"
+    )
+    f = {
+        f"{name}_done": f"{done}",
+        f"{name}_planned": f"{len(planned)}",
+        f"{name}_left": f"{len(planned) - done}",
+        f"{name}_worker_hours": f"{work / 3600:.1f}",
+        f"{name}_span": duration((max(ends) - min(starts)).total_seconds()) if ends else "–",
+        f"{name}_env_steps": f"{steps / 1e6:.0f} × 10⁶" if steps else "0",
+        f"{name}_rate": f"{steps / train:,.0f}" if train else "–",
+        f"{name}_rates": ", ".join(f"{task_label(t)} {v:,.0f}" for t, v in rates.items()) or "–",
+        f"{name}_code": versions,
+    }
+    f[f"{name}_state"] = (
+        "complete" if done == len(planned) else f"in progress: {done} of {len(planned)} trials done"
+    )
+    return f
+
+
+# ---------------------------------------------------------------------------------------------
+# the blocks of the page
+
+
+def claims_block(report) -> tuple[str, dict[str, str]]:
+    """The claims table and a one-line count of its verdicts."""
+    table = (
+        pd.DataFrame()
+        if report.normalised.empty
+        else assess_claims(report, CLAIMS, reps=2000, seed=0)
+    )
+    if table.empty:
+        return (
+            "No task has two finished seeds of a UOR method and of a baseline yet: no claim "
+            "can be assessed.",
+            {"claims_summary": "no comparison yet", "claims_summary_in_range": "none"},
+        )
+    body = []
+    for r in table.itertuples():
+        body.append(
+            [
+                f"{method_label(r.method)} is {r.claim}",
+                r.test_set,
+                method_label(r.comparator),
+                ci(r.diff, r.diff_lo, r.diff_hi),
+                f"{r.p_improve:.2f} [{r.p_lo:.2f}, {r.p_hi:.2f}]",
+                f"{r.n_tasks}",
+                f"**{r.verdict}**",
+            ]
+        )
+    header = [
+        "claim",
+        "test set",
+        "against",
+        "IQM difference [95% CI]",
+        "P(better) [95% CI]",
+        "tasks",
+        "verdict",
+    ]
+    counts = table["verdict"].value_counts()
+    paper = table[table.test_set == "in-range"]["verdict"].value_counts()
+    words = ", ".join(f"{n} {v}" for v, n in counts.items())
+    summary = f"{len(table)} comparisons: {words}"
+    in_range = ", ".join(f"{n} {v}" for v, n in paper.items())
+    return md_table(header, body), {
+        "claims_summary": summary,
+        "claims_summary_in_range": in_range or "none",
+    }
+
+
+def curves_block(report) -> str:
+    """Per metric, a table of the held-out curve at a few shares of the budget, per task."""
+    parts = []
+    for col, panel_k, title in CURVE_PANELS:
+        metric, _ = PANEL_METRICS[col]
+        header = ["method", *(task_label(t) for t in report.tasks)]
+        body = []
+        for method in report.methods:
+            row, any_value = [method_label(method)], False
+            for task in report.tasks:
+                k = _uor_k(report, method, task, panel_k)
+                frame = points(report, method, task, k, metric)
+                if frame.empty:
+                    row.append("–")
+                    continue
+                means = frame.groupby("share")["value"].mean()
+                cells = [num(means[s]) if s in means.index else "–" for s in SHARES]
+                row.append(" → ".join(cells))
+                any_value = True
+            if any_value:
+                body.append(row)
+        if body:
+            uor = " (UOR at k = 0)" if metric == "E0" else f" (UOR at k = {panel_k:g})"
+            parts += [f"#### {title}{uor}", "", md_table(header, body), ""]
+    return "\n".join(parts).strip() or "No held-out curve has been measured yet."
+
+
+def curves_across_block(report) -> str:
+    data = validation_aggregate(report, reps=2000, seed=0)
+    if not data:
+        return "No task has a held-out curve and a reference yet."
+    parts = []
+    for col, _panel_k, title in CURVE_PANELS:
+        metric, _ = PANEL_METRICS[col]
+        rows = []
+        for method, frame in data.get(metric, {}).items():
+            by = frame.set_index("share")
+            cells = [
+                ci(by.loc[s, "iqm"], by.loc[s, "low"], by.loc[s, "high"]) if s in by.index else "–"
+                for s in SHARES
+            ]
+            rows.append([method_label(method), *cells, f"{int(frame['tasks'].iloc[0])}"])
+        if rows:
+            header = ["method", *(f"{s:.0%} of the budget" for s in SHARES), "tasks"]
+            parts += [f"#### {title}", "", md_table(header, rows), ""]
+    return "\n".join(parts).strip()
+
+
+def budget_block(report, figures: Path | None) -> tuple[str, dict[str, str]]:
+    """The budget arm: each method's held-out E_1 and worst 10% at a few budgets, and the gap
+    to DR-G at the second edition's budget and at the arm's."""
+    facts: dict[str, str] = {}
+    if report is None or report.planned.empty or not (report.planned.status == "done").any():
+        return "No trial of the budget arm has finished yet.", facts
+    if figures is not None:
+        plot_validation_curves(report, "half-cheetah", figures / "budget-half-cheetah.png")
+    parts = []
+    for col, panel_k, title in CURVE_PANELS[1:]:
+        metric, _ = PANEL_METRICS[col]
+        series = {}
+        for method in report.methods:
+            k = _uor_k(report, method, "half-cheetah", panel_k)
+            frame = points(report, method, "half-cheetah", k, metric)
+            if not frame.empty:
+                label = method_label(method) + ("" if k is None else f" k={k:g}")
+                series[(method, label)] = frame
+        if not series:
+            continue
+        steps = sorted({float(s) for f in series.values() for s in f["share"]})
+        wanted = [s for s in steps if s in (0.0625, 0.125, 0.5, 1.0)]
+        header = ["method", *(f"{8 * s:g} × 10⁶ steps" for s in wanted), "seeds"]
+        body = []
+        for (_, label), frame in series.items():
+            g = frame.groupby("share")["value"]
+            means, n = g.mean(), g.count()
+            body.append([label, *(num(means.get(s, np.nan)) for s in wanted), f"{int(n.max())}"])
+        parts += [f"#### {title}, held-out, Half Cheetah", "", md_table(header, body), ""]
+    done = int((report.planned.status == "done").sum())
+    facts["budget_done"] = f"{done}"
+    return "\n".join(parts).strip(), facts
 
 
 def anchors() -> dict[str, tuple[float, float, int]]:
@@ -51,22 +307,22 @@ def anchors() -> dict[str, tuple[float, float, int]]:
         runs = [r for r in json.loads(path.read_text()) if r["side"] == "robench"]
         returns = np.array([r["return"] for r in runs if r["task"] == task])
         if returns.size:
-            out[task] = (float(returns.mean()), float(returns.std()), int(returns.size))
+            out[task] = (float(returns.mean()), float(returns.std(ddof=1)), int(returns.size))
     return out
 
 
-def learned_markdown(report) -> str:
+def learned_markdown(report, level: str = "###") -> str:
     """Each method's final training return beside the plain-PPO anchor, per task."""
     d = report.diagnostics
     if d.empty:
         return ""
     anchor = anchors()
     tasks = [t for t in report.tasks if t in set(d["task"])]
-    header = ["method", *tasks]
+    header = ["method", *(task_label(t) for t in tasks)]
     body = [
         [
             "plain PPO, 200k steps (anchor)",
-            *(f"{anchor[t][0]:.1f} ± {anchor[t][1]:.1f}" if t in anchor else "–" for t in tasks),
+            *(f"{num(anchor[t][0])} ± {num(anchor[t][1])}" if t in anchor else "–" for t in tasks),
         ]
     ]
     d = d.assign(k=d["train_k"].astype(float).fillna(-1.0))
@@ -80,23 +336,130 @@ def learned_markdown(report) -> str:
                 continue
             value = float(hit["final_return"].iloc[0])
             ratio = f" ({value / anchor[t][0]:.2f}×)" if t in anchor and anchor[t][0] > 0 else ""
-            cells.append(f"{value:.1f}{ratio}")
+            cells.append(f"{num(value)}{ratio}")
         body.append([label, *cells])
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(row) + " |" for row in body]
     return "\n".join(
         [
-            "### Did the policies learn?",
+            f"{level} Did the policies learn?",
             "",
             "Final training return (the last 10% of iterations, mean over seeds; sampled actions "
             "on the training distribution) beside plain PPO on the plain v5 env after 200k "
-            "steps (`benchmarks/learning.py`, mean action, six seeds); in brackets the ratio "
-            "(not for Reacher, whose returns are negative).",
+            "steps (`benchmarks/learning.py`, mean action, six seeds, ± sample std); in brackets "
+            "the ratio (not for Reacher, whose returns are negative).",
             "",
-            *lines,
+            md_table(header, body),
             "",
         ]
     )
+
+
+def figures_block(written: list[str]) -> str:
+    """Links to the figures that exist, grouped."""
+    groups = [
+        ("Held-out learning curves across tasks", ["validation-aggregate.png"]),
+        (
+            "Held-out learning curves per task",
+            [f for f in written if f.startswith("validation-") and f != "validation-aggregate.png"],
+        ),
+        ("The budget arm (Half Cheetah, 8 × 10⁶ steps)", ["budget-half-cheetah.png"]),
+        (
+            "Statistics across tasks",
+            [f for f in written if f.split("-")[0] in ("profile", "aggregate", "improvement")],
+        ),
+        (
+            "What each method kept, and its weights' ESS",
+            [f for f in written if f.startswith(("weights-", "ess-"))],
+        ),
+        (
+            "Training curves and heat maps",
+            [f for f in written if f.startswith(("curves-", "heatmap-", "art-"))],
+        ),
+    ]
+    out = []
+    for title, names in groups:
+        names = sorted(n for n in set(names) if n in written)
+        if names:
+            out.append(f"**{title}.**\n")
+            out += [f"![{n.removesuffix('.png')}](reproduction/{n})" for n in names]
+            out.append("")
+    return "\n".join(out).strip() or "No figure yet."
+
+
+def facts(figures: Path | None = None) -> dict[str, str]:
+    """Every value the template names, from the stores; with ``figures``, the figures are
+    drawn there too (the same report)."""
+    report = build_report(STORE)
+    f: dict[str, str] = {}
+    f.update(status_facts(report, STORE, "study"))
+    written: list[str] = []
+    if figures is not None:
+        figures.mkdir(parents=True, exist_ok=True)
+        written = [p.name for p in write_report_files(report, figures, with_paper=True)]
+    notes = "".join(f"> {n}\n\n" for n in report.notes)
+    f["tables"] = (notes + tables_markdown(report, with_paper=True, level="###")).strip()
+    f["across"] = strip_heading(aggregate_markdown(report, level="###")) or "No statistics yet."
+    f["claims"], summary = claims_block(report)
+    f.update(summary)
+    f["curves"] = curves_block(report)
+    f["curves_across"] = curves_across_block(report)
+    f["diagnostics"] = strip_heading(diagnostics_markdown(report, level="###"))
+    f["learned"] = learned_markdown(report).strip()
+    budget = build_report(BUDGET_STORE) if (BUDGET_STORE / "suite.json").exists() else None
+    if budget is not None:
+        f.update(status_facts(budget, BUDGET_STORE, "budget"))
+    else:
+        f.update({"budget_state": "not started: 0 of 10 trials done", "budget_code": "–"})
+        f.update({f"budget_{k}": "–" for k in ("worker_hours", "span", "env_steps", "rate")})
+    f["budget"], extra = budget_block(budget, figures)
+    if figures is not None and (figures / "budget-half-cheetah.png").exists():
+        written.append("budget-half-cheetah.png")  # drawn by budget_block
+    f.update({k: v for k, v in extra.items() if k not in f})
+    if figures is None:  # the page names the figures committed beside it
+        written = sorted(p.name for p in FIGURES.glob("*.png")) if FIGURES.exists() else []
+    f["figures"] = figures_block(written)
+    k1, k21 = ess_limit(1), ess_limit(21)
+    f["ess_limit_k1"], f["ess_limit_k21"] = f"{k1:.2f}", f"{k21:.3f}"
+    return f
+
+
+def strip_heading(block: str) -> str:
+    """A generated block without its own first heading (the page has one)."""
+    block = block.strip()
+    if block.startswith("#"):
+        block = block.split("\n", 1)[1] if "\n" in block else ""
+    return block.strip()
+
+
+def ess_limit(k: float) -> float:
+    """The ESS fraction E_k's rank weights tend to with many equal-mass episodes."""
+    return (2 * k + 1) / (k + 1) ** 2
+
+
+def render(values: dict[str, str], template: str | None = None) -> str:
+    """The page: the template with every placeholder filled; an unknown name is an error."""
+    text = TEMPLATE.read_text() if template is None else template
+    missing = sorted({m for m in PLACEHOLDER.findall(text) if m not in values})
+    if missing:
+        raise KeyError(f"{TEMPLATE.name} names values facts() does not give: {missing}")
+    return PLACEHOLDER.sub(lambda m: values[m.group(1)], text)
+
+
+def page_with_figures_if(figures: bool) -> str:
+    """The second edition's page text; with ``figures``, its figures drawn into FIGURES (a
+    figure of an earlier store that this one does not draw is removed)."""
+    if not figures:
+        return render(facts())
+    before = set(FIGURES.glob("*.png")) if FIGURES.exists() else set()
+    values = facts(FIGURES)
+    drawn = set(re.findall(r"\(reproduction/([^)]+\.png)\)", values["figures"]))
+    for path in before:
+        if path.name not in drawn:
+            path.unlink()
+    return render(values)
+
+
+# ---------------------------------------------------------------------------------------------
+# the first edition, a record
 
 
 def complete_tasks(report) -> list[str]:
@@ -106,47 +469,122 @@ def complete_tasks(report) -> list[str]:
 
 
 def tables_block() -> str:
-    """Everything the document embeds from the committed store."""
-    report = build_report(STORE)
+    """Everything the first edition's page embeds from its store."""
+    report = build_report(FIRST_STORE)
     notes = "".join(f"> {n}\n\n" for n in report.notes)
-    complete = complete_tasks(report)
-    across = report
-    if len(complete) < len(report.tasks):  # a study still running: the tasks all methods have
-        across = build_report(STORE, tasks=complete)
-        scope = (
-            "> While the study runs, the statistics across tasks cover the tasks every method "
-            f"has finished: {', '.join(complete)}.\n\n"
-        )
-    else:
-        scope = ""
     parts = [
         notes + tables_markdown(report, with_paper=True, level="###").strip(),
-        aggregate_markdown(across, level="###")
-        .replace("### Statistics across tasks\n\n", "### Statistics across tasks\n\n" + scope, 1)
-        .strip(),
+        aggregate_markdown(report, level="###").strip(),
         diagnostics_markdown(report, level="###").strip(),
         learned_markdown(report).strip(),
     ]
     return "\n\n".join(p for p in parts if p)
 
 
-def main() -> int:
-    text = DOC.read_text()
-    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
+def errata_values() -> dict[str, float]:
+    """The first edition's store, on the points where its prose overstated it."""
+    report = build_report(FIRST_STORE)
+    d = report.diagnostics
+    uor21 = d[d.method.isin(UOR) & (d.train_k == 21.0) & d.task.isin(["hopper", "half-cheetah"])]
+    db21 = uor21[uor21.method == "db-uor"]
+    curves = [
+        pd.read_csv(p.parent / "curve.csv")
+        for p in sorted(FIRST_STORE.glob("*/trial.json"))
+        if json.loads(p.read_text())["spec"]["method"] == "epopt"
+        and json.loads(p.read_text())["spec"]["task"].startswith("reacher")
+    ]
+    w = np.mean([c["worst10"].to_numpy() for c in curves], axis=0)
+    progress = curves[0]["progress"].to_numpy()
+    end = int(np.argmax(progress >= 0.3 - 1e-9))  # the first iteration after the warm-up
+    agg = report.aggregate
+    oor = agg[(agg.test_set == "out-of-range") & (agg.metric == "worst10")].set_index("method")
+    t = report.table
+    t = t[(t.test_set == "out-of-range") & (t.metric == "worst10")]
+    lead = {
+        task: float(
+            t[(t.task == task) & (t.method == "mrpo")]["mean"].iloc[0]
+            - t[(t.task == task) & (t.method == "dr-g")]["mean"].iloc[0]
+        )
+        for task in report.tasks
+    }
+    ins = agg[(agg.test_set == "in-range") & agg.method.isin(UOR) & agg.metric.isin(["E0", "E1"])]
+    return {
+        "kept_min": float(db21["kept"].min()),
+        "kept_max": float(db21["kept"].max()),
+        "ess_min": float(db21["ess_last"].min()),
+        "ess_max": float(db21["ess_last"].max()),
+        "warmup_end": end,
+        "warmup_last100": float(w[end - 100 : end].mean()),
+        "warmup_all": float(w[:end].mean()),
+        "next50": float(w[end : end + 50].mean()),
+        "mrpo_lo": float(oor.loc["mrpo", "iqm_lo"]),
+        "drg_hi": float(oor.loc["dr-g", "iqm_hi"]),
+        "mrpo_lead_hc": lead["half-cheetah"],
+        "mrpo_lead_hopper": lead["hopper"],
+        "mrpo_lead_reacher": lead["reacher"],
+        "p_hi_min": float(ins["p_hi"].min()),
+        "p_hi_max": float(ins["p_hi"].max()),
+        "seeds": int(report.table["n"].max()),
+    }
+
+
+def errata_block() -> str:
+    v = errata_values()
+    return "\n".join(
+        [
+            "> **Corrections (2026-12-15).** A review of this page's prose against its store "
+            "found these overstatements; the second edition, [REPRODUCTION.md](REPRODUCTION.md), "
+            "avoids them and generates every figure it states.",
+            ">",
+            '> - "at k = 21 it keeps 0.13–0.15 of 16 episodes": DB-UOR kept every episode '
+            f"(kept fraction {v['kept_min']:.2f}–{v['kept_max']:.2f}); "
+            f"{v['ess_min']:.2f}–{v['ess_max']:.2f} is its effective sample size as a fraction "
+            "of the 16.",
+            '> - EPOpt on Reacher: "−7.1 over the iterations before its warm-up ends" is the '
+            f"mean worst-10% training return of the last 100 warm-up iterations "
+            f"({num(v['warmup_last100'])}; all {v['warmup_end']} warm-up iterations: "
+            f"{num(v['warmup_all'])}), and the next 50 iterations average "
+            f"{num(v['next50'])}, not −13.2.",
+            "> - The k = 0 gap on Hopper and Half Cheetah was put down to round size, but DR-G "
+            "ran the same 16 episodes per iteration: round size does not explain it.",
+            '> - MRPO "most robust" out of range: its worst-10% IQM interval starts at '
+            f"{v['mrpo_lo']:.3f}, inside DR-G's own interval (which ends at {v['drg_hi']:.3f}), "
+            "and its lead over DR-G comes from Half Cheetah alone (worst 10% "
+            f"{num(v['mrpo_lead_hc'])} above DR-G there, {num(v['mrpo_lead_hopper'])} on "
+            f"Hopper, {num(v['mrpo_lead_reacher'])} on Reacher).",
+            '> - "None of the three holds" / "does not hold" for E_0 and E_1, where the '
+            "intervals of P(UOR > DR-G) reach "
+            f"{v['p_hi_min']:.2f}–{v['p_hi_max']:.2f}: those differences are not supported at "
+            "this budget, not refuted.",
+            f'> - The per-task "IQM" over {v["seeds"]} seeds trims no seed: it is the mean. '
+            "The tables below now call it that.",
+            '> - The diagnostics\' "± std" used ddof 0 beside tables with ddof 1; they now use '
+            "ddof 1 too.",
+            "> - The list of what differs from the paper left out the per-block advantage "
+            "standardisation and per-block loss averaging of the authors' code, the paper's "
+            "per-task UOR learning rates and that the authors' policy saw the parameters. The "
+            "second edition's list has them.",
+        ]
+    )
+
+
+def replace_block(text: str, begin: str, end: str, block: str, where: str) -> str:
+    pattern = re.compile(re.escape(begin) + ".*?" + re.escape(end), re.S)
     if not pattern.search(text):
-        print(f"{DOC}: markers {BEGIN} … {END} not found", file=sys.stderr)
-        return 1
-    DOC.write_text(pattern.sub(lambda _: f"{BEGIN}\n{tables_block()}\n{END}", text))
-    folder = ROOT / "docs" / "reproduction"
-    report = build_report(STORE)
-    complete = complete_tasks(report)
-    if len(complete) < len(report.tasks):  # while the study runs: the figures of finished tasks
-        report = build_report(STORE, tasks=complete)
-    written = write_report_files(report, folder, with_paper=True)
-    stale = [p for p in folder.iterdir() if p.is_file() and p not in set(written)]
-    for path in stale:  # a figure of an earlier store that this one does not draw
-        path.unlink()
-    print(f"updated {DOC} and {len(written)} files in docs/reproduction/ ({len(stale)} removed)")
+        raise SystemExit(f"{where}: markers {begin} … {end} not found")
+    return pattern.sub(lambda _: f"{begin}\n{block}\n{end}", text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--no-figures", action="store_true", help="Rewrite the pages only.")
+    args = parser.parse_args(argv)
+    DOC.write_text(page_with_figures_if(not args.no_figures))
+    text = FIRST_DOC.read_text()
+    text = replace_block(text, BEGIN, END, tables_block(), FIRST_DOC.name)
+    text = replace_block(text, ERRATA_BEGIN, ERRATA_END, errata_block(), FIRST_DOC.name)
+    FIRST_DOC.write_text(text)  # its figures (docs/reproduction-first/) are a record: not redrawn
+    print(f"updated {DOC.relative_to(ROOT)} and {FIRST_DOC.relative_to(ROOT)}", file=sys.stderr)
     return 0
 
 

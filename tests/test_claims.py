@@ -94,6 +94,22 @@ def test_the_verdict_rule_at_its_edges(args, expected):
 def test_a_claim_without_scores_gives_no_row_and_bad_claims_say_why():
     report = frame({"base": {"a": [1.0]}})
     assert assess_claims(report, [Claim("c", "E1", ("uor",), ("base",))]).empty
+
+
+def test_a_task_with_one_run_on_either_side_is_left_out():
+    """One seed has no spread: its bootstrap interval would have zero width."""
+    report = frame(
+        {
+            "uor": {"a": [2.0, 2.5], "b": [0.0]},
+            "base": {"a": [1.0, 1.5], "b": [1.0, 1.1]},
+        }
+    )
+    row = assess_claims(report, [Claim("c", "E1", ("uor",), ("base",))], reps=100).iloc[0]
+    assert row.n_tasks == 1 and row["diff"] == pytest.approx(1.0)
+    single = frame({"uor": {"a": [2.0]}, "base": {"a": [1.0]}})
+    assert assess_claims(single, [Claim("c", "E1", ("uor",), ("base",))]).empty
+    one = assess_claims(single, [Claim("c", "E1", ("uor",), ("base",))], min_runs=1)
+    assert one.iloc[0].diff_lo == one.iloc[0].diff_hi == 1.0
     with pytest.raises(ValueError, match="its own comparator"):
         Claim("c", "E1", ("uor",), ("uor", "base"))
     with pytest.raises(ValueError, match="kind"):

@@ -1,42 +1,105 @@
-"""docs/REPRODUCTION.md states exactly what the committed store reports."""
+"""docs/REPRODUCTION.md (the second edition) and docs/reproduction-first-edition.md (the
+first, a record) state exactly what the committed stores report, and the second edition's
+template types no figure of its own."""
 
 import re
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from update_reproduction import BEGIN, DOC, END, MINI_STORE, STORE, tables_block  # noqa: E402
+import update_reproduction as up  # noqa: E402
 
 from robench.report import build_report  # noqa: E402
 from robench.report.files import write_report_files  # noqa: E402
 
+# Settings the template may name in its prose (the suites' own values), not measurements.
+SETTING_LITERALS = {"0.1", "0.99"}
 
-def test_committed_store_exists():
-    assert (STORE / "suite.json").exists(), f"{STORE} is not committed"
-    assert list(STORE.glob("*/DONE")), f"no finished trial in {STORE}"
+
+def test_committed_stores_exist():
+    for store in (up.STORE, up.FIRST_STORE):
+        assert (store / "suite.json").exists(), f"{store} is not committed"
+        assert list(store.glob("*/DONE")), f"no finished trial in {store}"
 
 
 def test_the_first_run_still_reports():
     """The mini run stays in the repository as a record, and its report still builds."""
-    report = build_report(MINI_STORE, aggregate=False)
+    report = build_report(up.MINI_STORE, aggregate=False)
     assert len(report.planned) == 90 and (report.planned.status == "done").all()
 
 
-def test_reproduction_tables_match_the_committed_store():
-    text = DOC.read_text()
-    m = re.search(re.escape(BEGIN) + r"\n(.*?)\n" + re.escape(END), text, re.S)
-    assert m, "docs/REPRODUCTION.md lost its tables markers"
-    assert m.group(1).strip() == tables_block().strip(), (
-        "docs/REPRODUCTION.md differs from the store: run python benchmarks/update_reproduction.py"
+def test_the_second_edition_is_what_its_stores_say():
+    expected = up.render(up.facts())
+    assert up.DOC.read_text() == expected, (
+        "docs/REPRODUCTION.md differs from the stores: run python benchmarks/update_reproduction.py"
     )
 
 
-def test_committed_store_reports_with_paper(tmp_path):
-    report = build_report(STORE)
+def prose(template: str) -> str:
+    """The template without its placeholders, code and comments: what a person typed."""
+    text = re.sub(r"<!--.*?-->", " ", template, flags=re.S)
+    text = re.sub(r"```.*?```", " ", text, flags=re.S)
+    text = re.sub(r"`[^`]*`", " ", text)
+    return up.PLACEHOLDER.sub(" ", text)
+
+
+def test_the_template_types_no_measured_figure():
+    """Every measured number of the page is generated: the template's prose holds no decimal
+    figure (and no thousands) besides the suites' settings."""
+    text = prose(up.TEMPLATE.read_text())
+    decimals = set(re.findall(r"(?<![\w.])[−-]?\d+\.\d+", text)) - SETTING_LITERALS
+    assert not decimals, f"figures typed into the template: {sorted(decimals)}"
+    thousands = re.findall(r"\d{1,3}(?:,\d{3})+", text)
+    assert not thousands, f"figures typed into the template: {thousands}"
+
+
+@pytest.mark.parametrize("typed", ["DR-G reached 1,476 here", "an IQM of 0.87", "−4.83 on Reacher"])
+def test_the_template_check_catches_a_typed_figure(typed):
+    text = prose(up.TEMPLATE.read_text() + "\n" + typed)
+    found = set(re.findall(r"(?<![\w.])[−-]?\d+\.\d+", text)) - SETTING_LITERALS
+    found |= set(re.findall(r"\d{1,3}(?:,\d{3})+", text))
+    assert found
+
+
+def test_every_placeholder_is_filled_and_an_unknown_one_is_an_error():
+    with pytest.raises(KeyError, match="nope"):
+        up.render({}, template="a {{ nope }} b")
+    assert up.render({"x": "1"}, template="a {{x}} b") == "a 1 b"
+
+
+def test_the_first_edition_record_matches_its_store():
+    text = up.FIRST_DOC.read_text()
+    for begin, end, block in (
+        (up.BEGIN, up.END, up.tables_block()),
+        (up.ERRATA_BEGIN, up.ERRATA_END, up.errata_block()),
+    ):
+        m = re.search(re.escape(begin) + r"\n(.*?)\n" + re.escape(end), text, re.S)
+        assert m, f"{up.FIRST_DOC.name} lost its markers {begin}"
+        assert m.group(1).strip() == block.strip(), (
+            f"{up.FIRST_DOC.name} differs from its store: "
+            "run python benchmarks/update_reproduction.py"
+        )
+
+
+def test_the_corrections_restate_the_first_store_by_hand():
+    """The figures the review found, recomputed here from the store's curve files."""
+    v = up.errata_values()
+    assert v["kept_min"] == v["kept_max"] == 1.0  # DB-UOR at k = 21 kept every episode
+    assert 0.13 <= v["ess_min"] <= v["ess_max"] <= 0.16  # what the page called "kept"
+    assert v["warmup_end"] == 300  # 30% of 1000 iterations
+    assert round(v["warmup_last100"], 1) == -7.1 and round(v["next50"], 1) == -12.6
+    assert v["mrpo_lo"] < v["drg_hi"]  # MRPO's interval overlaps DR-G's
+    assert v["mrpo_lead_hc"] > 0 > v["mrpo_lead_reacher"]
+
+
+def test_the_second_store_reports_with_paper(tmp_path):
+    report = build_report(up.STORE)
     names = {p.name for p in write_report_files(report, tmp_path, with_paper=True)}
     assert "report.md" in names
     done = report.planned[report.planned.status == "done"]
     for task in done["task"].unique():
-        assert f"heatmap-{task}.png" in names and f"curves-{task}.png" in names, task
+        assert f"curves-{task}.png" in names and f"validation-{task}.png" in names, task

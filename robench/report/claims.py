@@ -122,9 +122,10 @@ def verdict(
     raise ValueError(f"kind must be 'better' or 'not worse', got {kind!r}")
 
 
-def _scores(frame: pd.DataFrame, method: str) -> dict[str, np.ndarray]:
+def _scores(frame: pd.DataFrame, method: str, min_runs: int) -> dict[str, np.ndarray]:
     rows = frame[frame.method == method]
-    return {t: g["score"].to_numpy(float) for t, g in rows.groupby("task", sort=True)}
+    out = {t: g["score"].to_numpy(float) for t, g in rows.groupby("task", sort=True)}
+    return {t: v for t, v in out.items() if len(v) >= min_runs}
 
 
 def _common(x: dict, y: dict) -> tuple[dict, dict]:
@@ -133,12 +134,21 @@ def _common(x: dict, y: dict) -> tuple[dict, dict]:
 
 
 def assess_claims(
-    report: Report, claims: Sequence[Claim], *, reps: int = 2000, seed: int = 0
+    report: Report,
+    claims: Sequence[Claim],
+    *,
+    reps: int = 2000,
+    seed: int = 0,
+    min_runs: int = 2,
 ) -> pd.DataFrame:
     """One row per claim, test set and claimant method (:data:`CLAIM_COLUMNS`), from the
-    report's normalised scores (its statistics across tasks); a method or comparator without
-    scores on a test set and metric gives no row. Intervals are 95%, from ``reps``
-    stratified-bootstrap replicates seeded per row (the same store gives the same table)."""
+    report's normalised scores (its statistics across tasks). A task enters a comparison when
+    both sides have at least ``min_runs`` runs on it (a bootstrap of one run has no spread and
+    would give a zero-width interval); a method or comparator without such a task gives no
+    row. Intervals are 95%, from ``reps`` stratified-bootstrap replicates seeded per row (the
+    same store gives the same table)."""
+    if min_runs < 1:
+        raise ValueError(f"min_runs must be >= 1, got {min_runs}")
     normalised = report.normalised
     rows = []
     for claim in claims:
@@ -149,12 +159,12 @@ def assess_claims(
             ]
             if frame.empty:
                 continue
-            rivals = {m: _scores(frame, m) for m in claim.against}
+            rivals = {m: _scores(frame, m, min_runs) for m in claim.against}
             rivals = {m: s for m, s in rivals.items() if s}
             if not rivals:
                 continue
             for method in claim.methods:
-                mine = _scores(frame, method)
+                mine = _scores(frame, method, min_runs)
                 if not mine:
                     continue
                 # the strongest comparator on the tasks this method has
