@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from robench.report import build_report, method_label, task_label
-from robench.report.claims import Claim, assess_claims
+from robench.report.claims import Claim, assess_claims, plot_claims
 from robench.report.files import write_report_files
 from robench.report.learning_curves import (
     PANEL_METRICS,
@@ -169,8 +169,9 @@ def status_facts(report, store: Path, name: str) -> dict[str, str]:
 # the blocks of the page
 
 
-def claims_block(report) -> tuple[str, dict[str, str]]:
-    """The claims table and a one-line count of its verdicts."""
+def claims_block(report, figures: Path | None = None) -> tuple[str, dict[str, str]]:
+    """The claims table and a one-line count of its verdicts; with ``figures``, the table as
+    a forest plot, ``claims.png``."""
     table = (
         pd.DataFrame()
         if report.normalised.empty
@@ -204,6 +205,14 @@ def claims_block(report) -> tuple[str, dict[str, str]]:
         "tasks",
         "verdict",
     ]
+    if figures is not None:
+        plot_claims(
+            table,
+            figures / "claims.png",
+            labels={m: method_label(m) for m in report.methods},
+            margins={c.name: c.margin for c in CLAIMS if c.kind == "not worse"},
+            title="The paper's claims: UOR against the strongest baseline, across tasks",
+        )
     counts = table["verdict"].value_counts()
     paper = table[table.test_set == "in-range"]["verdict"].value_counts()
     words = ", ".join(f"{n} {v}" for v, n in counts.items())
@@ -356,6 +365,7 @@ def learned_markdown(report, level: str = "###") -> str:
 def figures_block(written: list[str]) -> str:
     """Links to the figures that exist, grouped."""
     groups = [
+        ("The claims (the table above)", ["claims.png"]),
         ("Held-out learning curves across tasks", ["validation-aggregate.png"]),
         (
             "Held-out learning curves per task",
@@ -394,11 +404,13 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     written: list[str] = []
     if figures is not None:
         figures.mkdir(parents=True, exist_ok=True)
+        for name in ("claims.png", "budget-half-cheetah.png"):  # redrawn below, if at all
+            (figures / name).unlink(missing_ok=True)
         written = [p.name for p in write_report_files(report, figures, with_paper=True)]
     notes = "".join(f"> {n}\n\n" for n in report.notes)
     f["tables"] = (notes + tables_markdown(report, with_paper=True, level="###")).strip()
     f["across"] = strip_heading(aggregate_markdown(report, level="###")) or "No statistics yet."
-    f["claims"], summary = claims_block(report)
+    f["claims"], summary = claims_block(report, figures)
     f.update(summary)
     f["curves"] = curves_block(report)
     f["curves_across"] = curves_across_block(report)
@@ -411,12 +423,15 @@ def facts(figures: Path | None = None) -> dict[str, str]:
         f.update({"budget_state": "not started: 0 of 10 trials done", "budget_code": "–"})
         f.update({f"budget_{k}": "–" for k in ("worker_hours", "span", "env_steps", "rate")})
     f["budget"], extra = budget_block(budget, figures)
-    if figures is not None and (figures / "budget-half-cheetah.png").exists():
-        written.append("budget-half-cheetah.png")  # drawn by budget_block
+    if figures is not None:  # drawn by claims_block and budget_block
+        written += [n for n in ("claims.png", "budget-half-cheetah.png") if (figures / n).exists()]
     f.update({k: v for k, v in extra.items() if k not in f})
     if figures is None:  # the page names the figures committed beside it
         written = sorted(p.name for p in FIGURES.glob("*.png")) if FIGURES.exists() else []
     f["figures"] = figures_block(written)
+    f["claims_figure"] = (
+        "![claims](reproduction/claims.png)" if "claims.png" in written else "(No figure yet.)"
+    )
     k1, k21 = ess_limit(1), ess_limit(21)
     f["ess_limit_k1"], f["ess_limit_k21"] = f"{k1:.2f}", f"{k21:.3f}"
     return f
@@ -508,6 +523,7 @@ def errata_values() -> dict[str, float]:
         for task in report.tasks
     }
     ins = agg[(agg.test_set == "in-range") & agg.method.isin(UOR) & agg.metric.isin(["E0", "E1"])]
+    ins = ins[ins["p_hi"] > 0.5]  # the comparisons whose interval reaches past a coin flip
     return {
         "kept_min": float(db21["kept"].min()),
         "kept_max": float(db21["kept"].max()),
@@ -528,6 +544,12 @@ def errata_values() -> dict[str, float]:
     }
 
 
+def span(low: float, high: float) -> str:
+    """``0.13–0.15``, or one value when the two agree to the digits shown."""
+    a, b = f"{low:.2f}", f"{high:.2f}"
+    return a if a == b else f"{a}–{b}"
+
+
 def errata_block() -> str:
     v = errata_values()
     return "\n".join(
@@ -537,7 +559,7 @@ def errata_block() -> str:
             "avoids them and generates every figure it states.",
             ">",
             '> - "at k = 21 it keeps 0.13–0.15 of 16 episodes": DB-UOR kept every episode '
-            f"(kept fraction {v['kept_min']:.2f}–{v['kept_max']:.2f}); "
+            f"(kept fraction {span(v['kept_min'], v['kept_max'])}); "
             f"{v['ess_min']:.2f}–{v['ess_max']:.2f} is its effective sample size as a fraction "
             "of the 16.",
             '> - EPOpt on Reacher: "−7.1 over the iterations before its warm-up ends" is the '
@@ -553,8 +575,8 @@ def errata_block() -> str:
             f"{num(v['mrpo_lead_hc'])} above DR-G there, {num(v['mrpo_lead_hopper'])} on "
             f"Hopper, {num(v['mrpo_lead_reacher'])} on Reacher).",
             '> - "None of the three holds" / "does not hold" for E_0 and E_1, where the '
-            "intervals of P(UOR > DR-G) reach "
-            f"{v['p_hi_min']:.2f}–{v['p_hi_max']:.2f}: those differences are not supported at "
+            "intervals of P(UOR > DR-G) reach past one half, to "
+            f"{span(v['p_hi_min'], v['p_hi_max'])}: those differences are not supported at "
             "this budget, not refuted.",
             f'> - The per-task "IQM" over {v["seeds"]} seeds trims no seed: it is the mean. '
             "The tables below now call it that.",

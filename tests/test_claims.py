@@ -114,3 +114,16 @@ def test_a_task_with_one_run_on_either_side_is_left_out():
         Claim("c", "E1", ("uor",), ("uor", "base"))
     with pytest.raises(ValueError, match="kind"):
         Claim("c", "E1", ("uor",), ("base",), kind="best")  # type: ignore[arg-type]
+
+
+def test_the_claims_figure_draws_every_row(tmp_path):
+    from robench.report.claims import plot_claims
+
+    report = frame(
+        {"uor": {"a": [2.0, 2.1], "b": [0.5, 0.6]}, "base": {"a": [1.0, 1.1], "b": [1.0, 1.1]}}
+    )
+    table = assess_claims(report, [Claim("best", "E1", ("uor",), ("base",))], reps=100)
+    path = plot_claims(table, tmp_path / "claims.png", labels={"uor": "UOR"})
+    assert path.stat().st_size > 0
+    assert plot_claims(table.iloc[0:0], tmp_path / "none.png") is None
+    assert not (tmp_path / "none.png").exists()

@@ -37,7 +37,7 @@ import pandas as pd
 from robench import aggregate
 from robench.report.tables import Report
 
-__all__ = ["CLAIM_COLUMNS", "VERDICTS", "Claim", "assess_claims", "verdict"]
+__all__ = ["CLAIM_COLUMNS", "VERDICTS", "Claim", "assess_claims", "plot_claims", "verdict"]
 
 VERDICTS = ("supported", "contradicted", "inconclusive", "not supported at this budget")
 
@@ -199,3 +199,64 @@ def assess_claims(
                     }
                 )
     return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
+
+
+VERDICT_COLORS = {
+    "supported": "tab:green",
+    "contradicted": "tab:red",
+    "inconclusive": "tab:grey",
+    "not supported at this budget": "tab:orange",
+}
+
+
+def plot_claims(table: pd.DataFrame, out, *, labels=None, margins=None, title: str | None = None):
+    """The claims table as a forest plot: per row, the IQM difference with its 95% interval,
+    coloured by verdict, a solid line at no difference and a dotted one at each non-inferiority
+    margin.
+
+    Args:
+        table: :func:`assess_claims`' result (one row per claim, test set and method).
+        out: Path of the PNG.
+        labels: ``{method: label}`` for the row names (the method's name when absent).
+        margins: ``{claim name: margin}`` of the ``not worse`` claims, drawn at ``-margin``.
+        title: Figure title.
+
+    Returns:
+        ``Path(out)``, or None (and no file) for an empty table.
+    """
+    from pathlib import Path
+
+    from robench.report.plots import _plt
+
+    if table.empty:
+        return None
+    labels = labels or {}
+    plt = _plt()
+    n = len(table)
+    fig, ax = plt.subplots(figsize=(8.0, 1.4 + 0.42 * n), dpi=100, layout="constrained")
+    y = np.arange(n)[::-1]
+    for yi, r in zip(y, table.itertuples()):
+        color = VERDICT_COLORS.get(r.verdict, "black")
+        ax.hlines(yi, r.diff_lo, r.diff_hi, color=color, lw=3, alpha=0.7)
+        ax.plot([r.diff], [yi], "o", color=color, markersize=5)
+        margin = (margins or {}).get(r.claim)
+        if margin:
+            ax.vlines(-margin, yi - 0.4, yi + 0.4, color="grey", ls=":", lw=1)
+    ax.axvline(0.0, color="black", lw=0.8)
+    names = [
+        f"{labels.get(r.method, r.method)} vs {labels.get(r.comparator, r.comparator)}: "
+        f"{r.claim} ({r.test_set})"
+        for r in table.itertuples()
+    ]
+    ax.set_yticks(y, names, fontsize=8)
+    ax.set_xlabel("IQM difference of normalised scores (95% CI); > 0 favours the claim")
+    handles = [
+        plt.Line2D([], [], color=c, lw=3, label=v)
+        for v, c in VERDICT_COLORS.items()
+        if v in set(table["verdict"])
+    ]
+    ax.legend(handles=handles, fontsize=8, loc="best")
+    ax.set_title(title or "The claims, across tasks")
+    fig.savefig(out)
+    plt.close(fig)
+    return Path(out)
