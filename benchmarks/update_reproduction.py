@@ -20,6 +20,7 @@ regenerated the same way.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import re
 import sys
@@ -477,15 +478,15 @@ def page_with_figures_if(figures: bool) -> str:
 # the first edition, a record
 
 
-def complete_tasks(report) -> list[str]:
-    """The tasks of ``report`` whose planned trials are all done."""
-    planned = report.planned
-    return [t for t in report.tasks if (planned[planned.task == t]["status"] == "done").all()]
+@functools.lru_cache(maxsize=1)
+def first_report():
+    """The first edition's report (built once: its store is a record and does not change)."""
+    return build_report(FIRST_STORE)
 
 
 def tables_block() -> str:
     """Everything the first edition's page embeds from its store."""
-    report = build_report(FIRST_STORE)
+    report = first_report()
     notes = "".join(f"> {n}\n\n" for n in report.notes)
     parts = [
         notes + tables_markdown(report, with_paper=True, level="###").strip(),
@@ -498,7 +499,7 @@ def tables_block() -> str:
 
 def errata_values() -> dict[str, float]:
     """The first edition's store, on the points where its prose overstated it."""
-    report = build_report(FIRST_STORE)
+    report = first_report()
     d = report.diagnostics
     uor21 = d[d.method.isin(UOR) & (d.train_k == 21.0) & d.task.isin(["hopper", "half-cheetah"])]
     db21 = uor21[uor21.method == "db-uor"]
