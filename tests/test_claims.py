@@ -127,3 +127,24 @@ def test_the_claims_figure_draws_every_row(tmp_path):
     assert path.stat().st_size > 0
     assert plot_claims(table.iloc[0:0], tmp_path / "none.png") is None
     assert not (tmp_path / "none.png").exists()
+
+
+def test_the_guide_example_runs_on_the_committed_store(tmp_path, monkeypatch):
+    """docs/aggregate.md's claims example (a ``py`` block: the guide's ``python`` blocks run
+    on its own toy scores) runs as written on the second edition's store."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    text = (root / "docs" / "aggregate.md").read_text()
+    (code,) = re.findall(r"```py\n(.*?)```", text, re.S)
+    store = root / "results" / "reference" / "reduced-2"
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(
+        compile(code.replace('"results/reference/reduced-2"', repr(str(store))), "guide", "exec"),
+        namespace,
+    )
+    table = namespace["table"]
+    assert set(table.columns) >= {"claim", "method", "comparator", "verdict"}
+    assert (tmp_path / "claims.png").exists() or table.empty
