@@ -40,7 +40,12 @@ from robench.report.learning_curves import (
     validation_aggregate,
 )
 from robench.report.plots import CURVE_PANELS, _uor_k
-from robench.report.render import aggregate_markdown, diagnostics_markdown, tables_markdown
+from robench.report.render import (
+    NO_CI,
+    aggregate_markdown,
+    diagnostics_markdown,
+    tables_markdown,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 STORE = ROOT / "results" / "reference" / "reduced-2"
@@ -263,7 +268,11 @@ def curves_across_block(report) -> str:
         for method, frame in data.get(metric, {}).items():
             by = frame.set_index("share")
             cells = [
-                ci(by.loc[s, "iqm"], by.loc[s, "low"], by.loc[s, "high"]) if s in by.index else "–"
+                "–"
+                if s not in by.index
+                else ci(by.loc[s, "iqm"], by.loc[s, "low"], by.loc[s, "high"])
+                if by.loc[s, "min_runs"] >= 2
+                else f"{num(by.loc[s, 'iqm'])} ({NO_CI})"
                 for s in SHARES
             ]
             rows.append([method_label(method), *cells, f"{int(frame['tasks'].iloc[0])}"])

@@ -522,6 +522,7 @@ TABLE_COLUMNS = (
     "p_hi",
     "n_tasks",
     "n_runs",
+    "min_runs",
 )
 
 
@@ -543,7 +544,9 @@ def aggregate_table(
     - ``p_improve``: :func:`average_probability_of_improvement` of the method over
       ``reference`` (the method's and the reference's runs resampled independently); NaN, as
       are ``p_lo`` and ``p_hi``, in the reference's own row.
-    - ``n_tasks``: tasks; ``n_runs``: runs summed over the tasks.
+    - ``n_tasks``: tasks; ``n_runs``: runs summed over the tasks; ``min_runs``: the fewest
+      runs of a task (with one, that task adds no spread to the resamples: its intervals
+      understate the uncertainty, and the report prints none).
 
     Each method's resampling has its own stream, derived from ``seed`` and the method's name
     (and the reference's for ``p_*``): a row is the same whichever other methods the table
@@ -590,6 +593,7 @@ def aggregate_table(
             "p_hi": np.nan,
             "n_tasks": len(sample),
             "n_runs": int(sum(a.size for a in sample.values())),
+            "min_runs": int(min(a.size for a in sample.values())),
         }
         if method != reference:
             p = _interval(

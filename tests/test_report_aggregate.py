@@ -331,8 +331,10 @@ def test_rich_output_fits_80_columns_in_a_pipe(store):
     assert "Across tasks: E_1 (UOR at k = 1), 2 tasks" in text
     lines = text[text.index("Across tasks (in-range)") :].splitlines()
     assert max(len(line) for line in lines) <= 80
-    row = next(line for line in lines if line.startswith("DB-UOR"))
-    assert "1.45 [" in row  # an interval never breaks over two lines
+    row = next(line for line in lines if line.startswith("EPOpt"))
+    assert "1.30 [0.70, 1.80]" in row  # an interval never breaks over two lines
+    row = next(line for line in lines if line.startswith("DB-UOR"))  # one run on Reacher
+    assert "1.45 (no CI)" in row and "a single run adds no spread" in " ".join(text.split())
 
 
 def test_one_task_is_still_aggregated(store):
@@ -441,3 +443,29 @@ def test_a_task_the_random_policy_cannot_run_is_left_out_with_a_note(tmp_path):
     note = next(n for n in r.aggregate_notes if n.startswith("moon-reacher"))
     assert "no random policy score" in note
     assert set(r.aggregate["n_tasks"]) == {1}
+
+
+def test_a_task_with_one_run_prints_no_interval():
+    """One run of a task has no spread to resample: the interval would have zero width, and
+    the table says so instead of printing it."""
+    from types import SimpleNamespace
+
+    import pandas as pd
+
+    from robench.aggregate import aggregate_table
+    from robench.report.render import NO_CI, _aggregate_rows
+
+    table = aggregate_table(
+        {"dr-g": {"a": [1.0], "b": [1.0, 1.2]}, "x": {"a": [2.0, 2.5], "b": [0.5, 0.7]}},
+        "dr-g",
+        reps=200,
+    )
+    assert list(table["min_runs"]) == [1, 2]
+    report = SimpleNamespace(
+        aggregate=pd.concat([table.assign(metric="E1")]), aggregate_info={"reference": "dr-g"}
+    )
+    _, body = _aggregate_rows(report, "E1")
+    dr_g, x = body
+    assert NO_CI in dr_g[1] and "[" not in dr_g[1]  # DR-G's own IQM: one run on task a
+    assert "[" in x[1] and NO_CI not in x[1]  # x has two runs on every task
+    assert NO_CI in x[3]  # P(x > DR-G) resamples DR-G's single run too

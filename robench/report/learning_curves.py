@@ -129,8 +129,9 @@ def validation_aggregate(
 
     Returns:
         ``{metric: {method: frame}}``, each frame with columns ``share``, ``iqm``, ``low``,
-        ``high`` and ``tasks``, the metrics of :data:`CURVE_PANELS`' panels (UOR methods at
-        each panel's k); ``{}`` without references.
+        ``high``, ``tasks`` and ``min_runs`` (the fewest runs of a task at that share; with
+        one, the interval understates the uncertainty), the metrics of :data:`CURVE_PANELS`'
+        panels (UOR methods at each panel's k); ``{}`` without references.
     """
     from robench.aggregate import iqm_interval
 
@@ -158,10 +159,11 @@ def validation_aggregate(
             for share in shares:
                 scores = {t: f.loc[share].dropna().to_numpy() for t, f in per_task.items()}
                 est = iqm_interval(scores, reps=reps, seed=seed)
-                rows.append((share, est.point, est.low, est.high, len(per_task)))
+                fewest = min(len(v) for v in scores.values())
+                rows.append((share, est.point, est.low, est.high, len(per_task), fewest))
             if rows:
                 out.setdefault(metric, {})[method] = pd.DataFrame(
-                    rows, columns=["share", "iqm", "low", "high", "tasks"]
+                    rows, columns=["share", "iqm", "low", "high", "tasks", "min_runs"]
                 )
     return out
 

@@ -374,6 +374,12 @@ def aggregate_explanation(report: Report) -> str:
         f"{pct} stratified-bootstrap CIs ({info['reps']} reps, seed {info['seed']}; seeds "
         "resampled within each task)."
     )
+    agg = report.aggregate
+    if "min_runs" in agg and (agg["min_runs"] < 2).any():
+        text += (
+            f' "{NO_CI}": a task with a single run adds no spread to the resamples, so the '
+            "interval would understate the uncertainty and is not printed."
+        )
     random = info.get("random")
     if random:
         protocol = "; ".join(
@@ -402,20 +408,36 @@ def _fmt_ci(point: float, lo: float, hi: float) -> str:
     return f"{point:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
+NO_CI = "no CI"
+"""What an interval cell says when a task has a single run: a stratified bootstrap then
+resamples that run alone, and its interval would understate the uncertainty."""
+
+
+def _fmt_ci_runs(point: float, lo: float, hi: float, enough: bool) -> str:
+    if not enough and not (isinstance(point, float) and math.isnan(point)):
+        return f"{point:.2f} ({NO_CI})"
+    return _fmt_ci(point, lo, hi)
+
+
 def _aggregate_rows(report: Report, metric: str) -> tuple[list[str], list[list[str]]]:
     header = ["method", "IQM [95% CI]", "mean [95% CI]", "P(>DR-G) [95% CI]", "tasks", "runs"]
     a = report.aggregate[report.aggregate.metric == metric]
-    body = [
-        [
-            method_label(r.method),
-            _fmt_ci(r.iqm, r.iqm_lo, r.iqm_hi),
-            _fmt_ci(r.mean, r.mean_lo, r.mean_hi),
-            _fmt_ci(r.p_improve, r.p_lo, r.p_hi),
-            str(int(r.n_tasks)),
-            str(int(r.n_runs)),
-        ]
-        for r in a.itertuples()
-    ]
+    few = dict(zip(a["method"], a["min_runs"] if "min_runs" in a else [2] * len(a)))
+    reference = report.aggregate_info.get("reference")
+    body = []
+    for r in a.itertuples():
+        own = few.get(r.method, 2) >= 2
+        both = own and few.get(reference, 2) >= 2
+        body.append(
+            [
+                method_label(r.method),
+                _fmt_ci_runs(r.iqm, r.iqm_lo, r.iqm_hi, own),
+                _fmt_ci_runs(r.mean, r.mean_lo, r.mean_hi, own),
+                _fmt_ci_runs(r.p_improve, r.p_lo, r.p_hi, both),
+                str(int(r.n_tasks)),
+                str(int(r.n_runs)),
+            ]
+        )
     return header, body
 
 
