@@ -463,3 +463,40 @@ def test_ess_by_k_figure_by_hand(store, tmp_path):
     single = build_report(make_store(tmp_path / "one", one_k), aggregate=False)
     assert plot_ess_by_k(single, tmp_path / "none.png") == {}
     assert not (tmp_path / "none.png").exists()
+
+
+def test_a_per_task_statistic_of_one_seed_prints_no_interval():
+    from types import SimpleNamespace
+
+    from robench.report.render import NO_CI, _stats_rows
+
+    stats = pd.DataFrame(
+        [
+            {
+                "task": "hopper",
+                "method": "dr-g",
+                "metric": "E1",
+                "statistic": "mean",
+                "n": 1,
+                "iqm": 900.0,
+                "ci_low": 900.0,
+                "ci_high": 900.0,
+                "p_improve": np.nan,
+            },
+            {
+                "task": "hopper",
+                "method": "db-uor",
+                "metric": "E1",
+                "statistic": "mean",
+                "n": 3,
+                "iqm": 800.0,
+                "ci_low": 700.0,
+                "ci_high": 850.0,
+                "p_improve": 0.25,
+            },
+        ]
+    )
+    report = SimpleNamespace(stats=stats, methods=["dr-g", "db-uor"], tasks=["hopper"])
+    _, body = _stats_rows(report, "E1")
+    assert body[0][1] == f"900 ({NO_CI})"
+    assert body[1][1].startswith("800 [700, 850]")

@@ -182,7 +182,10 @@ def _stats_rows(report: Report, metric: str) -> tuple[list[str], list[list[str]]
                 row.append("")
                 continue
             r = hit.iloc[0]
-            text = f"{_fmt(r.iqm)} [{_fmt(r.ci_low)}, {_fmt(r.ci_high)}]"
+            if getattr(r, "n", 2) < 2:  # one seed: a bootstrap of it has no spread
+                text = f"{_fmt(r.iqm)} ({NO_CI})"
+            else:
+                text = f"{_fmt(r.iqm)} [{_fmt(r.ci_low)}, {_fmt(r.ci_high)}]"
             if not math.isnan(r.p_improve):
                 text += f" P>DR-G {r.p_improve:.2f}"
             row.append(text)

@@ -354,6 +354,7 @@ def per_task_tables(
                         "method": method,
                         "metric": metric,
                         "statistic": name,
+                        "n": len(values),
                         "iqm": point,
                         "ci_low": lo,
                         "ci_high": hi,
