@@ -12,7 +12,11 @@
 # - Every trial is tested on the in-range set (100 params from D, paper Table 1) and on the
 #   out-of-range set (100 params from the bands just outside the ranges), actions sampled as
 #   the authors' test script does.
-# `robench check suites/reduced.yaml` prints what each method does per iteration.
+# Its store, results/reference/reduced, is a record: its 54 UOR trials ran under method version 0
+# (the `batch` advantage rule). Today's DB-UOR and DF-UOR are version 1 (`weighted`), so
+# `robench run` on this file would train those 54 as new trials; `robench report --results
+# results/reference/reduced` reports the record as it is.
+# `robench check suites/reduced-first.yaml` prints what each method does per iteration.
 name: reduced
 tasks: [hopper, half-cheetah, reacher]
 methods:
