@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from robench.report import build_report, method_label, task_label
-from robench.report.claims import Claim, assess_claims, plot_claims
+from robench.report.claims import plot_claims
 from robench.report.files import write_report_files
 from robench.report.learning_curves import (
     PANEL_METRICS,
@@ -61,23 +61,18 @@ BEGIN, END = "<!-- robench-tables:begin -->", "<!-- robench-tables:end -->"
 ERRATA_BEGIN, ERRATA_END = "<!-- robench-errata:begin -->", "<!-- robench-errata:end -->"
 PLACEHOLDER = re.compile(r"\{\{\s*([a-z0-9_]+)\s*\}\}")
 
-BASELINES = ("dr-u", "dr-g", "epopt", "mrpo")
 UOR = ("db-uor", "df-uor")
-NON_INFERIORITY_MARGIN = 0.1
-"""How far below the strongest baseline, in normalised score (1 = DR-G's gain over the random
-policy), still counts as "competitive" for the E_0 claim."""
-CLAIMS = (
-    Claim("best on E_1 (Table 2)", "E1", UOR, BASELINES),
-    Claim(
-        "competitive on the average return E_0 (Table 3)",
-        "E0",
-        UOR,
-        BASELINES,
-        kind="not worse",
-        margin=NON_INFERIORITY_MARGIN,
-    ),
-    Claim("best on the worst 10% (Table 4)", "worst10", UOR, BASELINES),
-)
+SUITE_FILE = ROOT / "suites" / "reduced.yaml"  # its report.claims: the paper's three claims
+
+
+def declared_claims():
+    """The claims the second edition's suite declares (``report.claims``)."""
+    from robench.study.report_block import parse_claims
+    from robench.study.suite_file import load_with_includes
+
+    return parse_claims((load_with_includes(SUITE_FILE).get("report") or {}).get("claims"))
+
+
 # plain PPO on each plain v5 env, 200k steps, six seeds (benchmarks/learning.py, robench side)
 ANCHORS = {
     "hopper": "learning-float32-2026-12-13.json",
@@ -178,11 +173,7 @@ def status_facts(report, store: Path, name: str) -> dict[str, str]:
 def claims_block(report, figures: Path | None = None) -> tuple[str, dict[str, str]]:
     """The claims table and a one-line count of its verdicts; with ``figures``, the table as
     a forest plot, ``claims.png``."""
-    table = (
-        pd.DataFrame()
-        if report.normalised.empty
-        else assess_claims(report, CLAIMS, reps=2000, seed=0)
-    )
+    table = report.claims  # robench report's own: the suite's report.claims
     if table.empty:
         return (
             "No task has two finished seeds of a UOR method and of a baseline yet: no claim "
@@ -216,7 +207,7 @@ def claims_block(report, figures: Path | None = None) -> tuple[str, dict[str, st
             table,
             figures / "claims.png",
             labels={m: method_label(m) for m in report.methods},
-            margins={c.name: c.margin for c in CLAIMS if c.kind == "not worse"},
+            margins={c.name: c.margin for c in declared_claims() if c.kind == "not worse"},
             title="The paper's claims: UOR against the strongest baseline, across tasks",
         )
     counts = table["verdict"].value_counts()

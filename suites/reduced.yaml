@@ -60,3 +60,14 @@ overrides:
   - {task: reacher, method: mrpo, config: {episodes_per_round: 100}}
   - {task: reacher, method: db-uor, config: {blocks: 100}}
   - {task: reacher, method: df-uor, config: {n1: 100}}
+report:
+  # The paper's three claims (Tables 2-4), tested across tasks by robench report: each UOR
+  # method against the strongest baseline, with verdicts no stronger than the CIs allow.
+  claims:
+    - {name: best on E_1 (Table 2), metric: E1, methods: [db-uor, df-uor],
+       against: [dr-u, dr-g, epopt, mrpo]}
+    - {name: competitive on the average return E_0 (Table 3), metric: E0,
+       methods: [db-uor, df-uor], against: [dr-u, dr-g, epopt, mrpo],
+       kind: not worse, margin: 0.1}
+    - {name: best on the worst 10% (Table 4), metric: worst10, methods: [db-uor, df-uor],
+       against: [dr-u, dr-g, epopt, mrpo]}

@@ -469,3 +469,52 @@ def test_a_task_with_one_run_prints_no_interval():
     assert NO_CI in dr_g[1] and "[" not in dr_g[1]  # DR-G's own IQM: one run on task a
     assert "[" in x[1] and NO_CI not in x[1]  # x has two runs on every task
     assert NO_CI in x[3]  # P(x > DR-G) resamples DR-G's single run too
+
+
+CLAIMS_SUITE = (
+    SUITE_TEXT
+    + """  claims:
+    - {name: best on E_1, metric: E1, methods: [db-uor], against: [dr-g, epopt]}
+"""
+)
+
+
+def test_the_suites_claims_are_tested_by_the_report(tmp_path):
+    """report.claims, by hand: DB-UOR's Reacher has one run, so only Hopper counts. There,
+    normalised by (0, DR-G's mean 20): DB-UOR 2.5, 0.5; EPOpt 2.0, 1.0; DR-G 0.5, 1.5. EPOpt
+    is the strongest (mean 1.5 of two runs, which the IQM trims none of), the IQM difference
+    is 1.5 - 1.5 = 0 and P(DB-UOR > EPOpt) = 2/4."""
+    suite = tmp_path / "agg.yaml"
+    suite.write_text(CLAIMS_SUITE)
+    store = make_store(tmp_path / "results", source=suite)
+    r = build_report(store, test_set="in-range")
+    (row,) = r.claims.itertuples()
+    assert (row.method, row.comparator, row.n_tasks) == ("db-uor", "epopt", 1)
+    assert row.diff == pytest.approx(0.0) and row.p_improve == pytest.approx(0.5)
+    assert row.verdict == "not supported at this budget"
+    assert "## Claims" in render_markdown(r)
+    result = CliRunner().invoke(app, ["report", "--results", str(store)], env={"COLUMNS": "80"})
+    assert result.exit_code == 0, result.output
+    assert "Claims" in result.output and "not supported at this budget" in result.output
+
+
+@pytest.mark.parametrize(
+    "claims, message",
+    [
+        ("[{name: a, metric: E1, methods: [db-uor], against: [dr-x]}]", "'dr-x' is not one"),
+        ("[{name: a, metric: E1x, methods: [db-uor], against: [dr-g]}]", "metric must be"),
+        ("[{name: a, metric: E1, methods: [db-uor]}]", "give against"),
+        ("[{name: a, metric: E1, methods: [db-uor], against: [dr-g], kind: best}]", "kind"),
+        ("{name: a}", "must be a list"),
+    ],
+)
+def test_a_malformed_claim_is_refused_when_the_suite_loads(tmp_path, claims, message):
+    from robench.study.suite import SuiteError, load_suite
+
+    path = tmp_path / "s.yaml"
+    path.write_text(
+        "name: s\ntasks: [hopper]\nmethods: {dr-g: {}, db-uor: {}}\nseeds: [2]\n"
+        f"budget: {{env_steps: 1000}}\nreport:\n  claims: {claims}\n"
+    )
+    with pytest.raises(SuiteError, match=message):
+        load_suite(path)

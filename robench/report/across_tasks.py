@@ -93,6 +93,10 @@ def add_aggregates(
     )
     report.aggregate, report.references, report.normalised = agg, refs_frame, normalised
     notes += left_out
+    if refs.claims and not normalised.empty:
+        from robench.report.claims import assess_claims
+
+        report.claims = assess_claims(report, refs.claims, reps=reps, seed=seed)
 
 
 def _metric_of(returns: np.ndarray, metric: str, specs) -> float:

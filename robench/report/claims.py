@@ -28,16 +28,26 @@ names it. Nothing here knows a method by name: the claims come from the caller.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import pandas as pd
 
 from robench import aggregate
+from robench.report.names import method_label
 from robench.report.tables import Report
+from robench.study.report_block import Claim
 
-__all__ = ["CLAIM_COLUMNS", "VERDICTS", "Claim", "assess_claims", "plot_claims", "verdict"]
+__all__ = [
+    "CLAIMS_EXPLANATION",
+    "CLAIM_COLUMNS",
+    "VERDICTS",
+    "Claim",
+    "assess_claims",
+    "claims_markdown",
+    "claims_rows",
+    "plot_claims",
+    "verdict",
+]
 
 VERDICTS = ("supported", "contradicted", "inconclusive", "not supported at this budget")
 
@@ -56,43 +66,6 @@ CLAIM_COLUMNS = (
     "n_tasks",
     "verdict",
 )
-
-
-@dataclass(frozen=True)
-class Claim:
-    """One claim of a paper, as a comparison across tasks.
-
-    Attributes:
-        name: How the claim reads ("UOR-RL is best on E_1 (Table 2)").
-        metric: The table metric it is about: ``E0``, ``E1``, ``E21`` (any ``E<k>`` the report
-            has) or ``worst10``.
-        methods: The methods that make the claim; each is assessed on its own.
-        against: The comparators; each method is compared with the strongest of them (the
-            highest IQM on the test set and metric).
-        kind: ``better`` (the methods beat the comparators) or ``not worse`` (they are within
-            ``margin`` of them: "competitive").
-        margin: For ``not worse``: how far below the comparator, in normalised score (1 = the
-            high reference's gain over the low one), still counts as competitive.
-        test_sets: The test sets it is assessed on (all of the report's when empty).
-    """
-
-    name: str
-    metric: str
-    methods: tuple[str, ...]
-    against: tuple[str, ...]
-    kind: Literal["better", "not worse"] = "better"
-    margin: float = 0.0
-    test_sets: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        if self.kind not in ("better", "not worse"):
-            raise ValueError(f"claim {self.name!r}: kind must be 'better' or 'not worse'")
-        if self.margin < 0:
-            raise ValueError(f"claim {self.name!r}: margin must be >= 0, got {self.margin}")
-        if not self.methods or not self.against:
-            raise ValueError(f"claim {self.name!r}: give at least one method and one comparator")
-        if set(self.methods) & set(self.against):
-            raise ValueError(f"claim {self.name!r}: a method cannot be its own comparator")
 
 
 def verdict(
@@ -199,6 +172,48 @@ def assess_claims(
                     }
                 )
     return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
+
+
+CLAIMS_EXPLANATION = (
+    "Each claim of the suite's report.claims, per test set and method, against the strongest "
+    "of its comparators (the highest IQM): the IQM difference of normalised scores and "
+    "P(better), each with its 95% stratified-bootstrap CI, on the tasks where both sides have "
+    "two runs. Supported / contradicted: both intervals on one side of no effect (for "
+    "'not worse': the difference's interval above / below minus the margin); otherwise "
+    "inconclusive (the point favours the claim) or not supported at this budget."
+)
+
+
+def claims_rows(report: Report) -> tuple[list[str], list[list[str]]]:
+    """The claims table (:attr:`Report.claims`) as rows."""
+    header = ["claim", "set", "method", "against", "IQM diff [95% CI]", "P(better)", "verdict"]
+    body = [
+        [
+            r.claim,
+            r.test_set,
+            method_label(r.method),
+            method_label(r.comparator),
+            f"{r.diff:+.2f} [{r.diff_lo:+.2f}, {r.diff_hi:+.2f}]",
+            f"{r.p_improve:.2f} [{r.p_lo:.2f}, {r.p_hi:.2f}]",
+            r.verdict,
+        ]
+        for r in report.claims.itertuples()
+    ]
+    return header, body
+
+
+def claims_markdown(report: Report, level: str = "##") -> str:
+    """The claims section as Markdown ("" when the suite declares none)."""
+    if report.claims.empty:
+        return ""
+    return "\n".join(
+        [f"{level} Claims", "", CLAIMS_EXPLANATION, "", _markdown_table(*claims_rows(report)), ""]
+    )
+
+
+def _markdown_table(header: list[str], body: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in body])
 
 
 VERDICT_COLORS = {

@@ -270,6 +270,11 @@ def render_rich(report: Report, console, with_paper: bool = False, full: bool = 
         if headed:
             console.rule(f"[bold]{_set_title(name)}[/]")
         _render_rich_one(sub, console, with_paper and name == IN_RANGE, full)
+    if not report.claims.empty:
+        from robench.report.claims import CLAIMS_EXPLANATION, claims_rows
+
+        header, body = claims_rows(report)
+        print_fitted(console, header, body, "Claims", keys=3, caption=CLAIMS_EXPLANATION)
     if full and not report.diagnostics.empty:
         header, body = _diagnostic_rows(report)
         print_fitted(
@@ -619,6 +624,11 @@ def render_markdown(report: Report, with_paper: bool = False, figures: list[str]
     agg = aggregate_markdown(report)
     if agg:
         out += ["", agg]
+    from robench.report.claims import claims_markdown
+
+    claims = claims_markdown(report)
+    if claims:
+        out += ["", claims]
     diagnostics = diagnostics_markdown(report)
     if diagnostics:
         out += ["", diagnostics]

@@ -249,6 +249,9 @@ class Report:
     aggregate_info: dict[str, Any] = field(default_factory=dict)
     aggregate_notes: list[str] = field(default_factory=list)
     diagnostics: pd.DataFrame = field(default_factory=pd.DataFrame)
+    claims: pd.DataFrame = field(default_factory=pd.DataFrame)
+    """The suite's ``report.claims`` tested across tasks
+    (:func:`robench.report.claims.assess_claims`); empty when it declares none."""
     """What each method did in training
     (:func:`~robench.report.diagnostics.training_diagnostics`)."""
     provenance: dict[str, Any] = field(default_factory=dict)

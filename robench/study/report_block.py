@@ -13,7 +13,7 @@ import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 from robench._typing import short
 from robench.registry import did_you_mean
@@ -23,9 +23,11 @@ __all__ = [
     "DEFAULT_REFERENCES",
     "RANDOM",
     "REFERENCE_KEYS",
+    "Claim",
     "RefValue",
     "References",
     "ReportError",
+    "parse_claims",
     "parse_reference_options",
     "parse_report_block",
 ]
@@ -51,6 +53,48 @@ class ReportError(ValueError):
 
 
 @dataclass(frozen=True)
+class Claim:
+    """One claim of a paper, as a comparison across tasks.
+
+    Attributes:
+        name: How the claim reads ("UOR-RL is best on E_1 (Table 2)").
+        metric: The table metric it is about: ``E0``, ``E1``, ``E21`` (any ``E<k>`` the report
+            has) or ``worst10``.
+        methods: The methods that make the claim; each is assessed on its own.
+        against: The comparators; each method is compared with the strongest of them (the
+            highest IQM on the test set and metric).
+        kind: ``better`` (the methods beat the comparators) or ``not worse`` (they are within
+            ``margin`` of them: "competitive").
+        margin: For ``not worse``: how far below the comparator, in normalised score (1 = the
+            high reference's gain over the low one), still counts as competitive.
+        test_sets: The test sets it is assessed on (all of the report's when empty).
+    """
+
+    name: str
+    metric: str
+    methods: tuple[str, ...]
+    against: tuple[str, ...]
+    kind: Literal["better", "not worse"] = "better"
+    margin: float = 0.0
+    test_sets: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not _METRIC.fullmatch(self.metric):
+            raise ValueError(
+                f"claim {self.name!r}: metric must be E<k> (E0, E1, E21, …) or worst10, got "
+                f"{self.metric!r}"
+            )
+        if self.kind not in ("better", "not worse"):
+            raise ValueError(f"claim {self.name!r}: kind must be 'better' or 'not worse'")
+        if self.margin < 0:
+            raise ValueError(f"claim {self.name!r}: margin must be >= 0, got {self.margin}")
+        if not self.methods or not self.against:
+            raise ValueError(f"claim {self.name!r}: give at least one method and one comparator")
+        if set(self.methods) & set(self.against):
+            raise ValueError(f"claim {self.name!r}: a method cannot be its own comparator")
+
+
+@dataclass(frozen=True)
 class References:
     """The two fixed references that normalise each task's scores to ``(x − low) / (high −
     low)``. A reference is ``random`` (a uniform-random policy's score on the task's test set,
@@ -64,6 +108,9 @@ class References:
     """Score mapped to 1 on every task."""
     tasks: dict[str, dict[str, RefValue]] = field(default_factory=dict)
     """Per task: ``{"low": …, "high": …}``, over ``low`` and ``high``."""
+    claims: tuple[Claim, ...] = ()
+    """The ``report.claims`` of the same block (not references: they travel with them because
+    both come from the suite's ``report:`` block and shape only the statistics across tasks)."""
 
     def over(self, base: References) -> References:
         """These references where given, ``base``'s elsewhere (the CLI's over the suite's)."""
@@ -74,6 +121,7 @@ class References:
             self.low if self.low is not None else base.low,
             self.high if self.high is not None else base.high,
             tasks,
+            self.claims or base.claims,
         )
 
     def for_task(self, task: str) -> dict[str, RefValue]:
@@ -82,6 +130,54 @@ class References:
         out.update({k: v for k, v in (("low", self.low), ("high", self.high)) if v is not None})
         out.update(self.tasks.get(task, {}))
         return out
+
+
+_METRIC = re.compile(r"E\d+(\.\d+)?|worst10")
+CLAIM_KEYS = ("name", "metric", "methods", "against", "kind", "margin", "test_sets")
+
+
+def parse_claims(data: Any, where: str = "report.claims") -> tuple[Claim, ...]:
+    """A ``report.claims`` list: the claims ``robench report`` tests across tasks
+    (:mod:`robench.report.claims`).
+
+    ```yaml
+    report:
+      claims:
+        - {name: best on E_1, metric: E1, methods: [db-uor, df-uor],
+           against: [dr-u, dr-g, epopt, mrpo]}
+        - {name: competitive on E_0, metric: E0, methods: [db-uor], against: [dr-g],
+           kind: not worse, margin: 0.1}
+    ```
+
+    Raises:
+        ReportError: (code 2) naming the entry, e.g. ``report.claims[1].kind: …``.
+    """
+    if data is None:
+        return ()
+    if not isinstance(data, list):
+        raise ReportError(f"{where}: must be a list of claims, got {short(data)}", code=2)
+    out = []
+    for i, entry in enumerate(data):
+        w = f"{where}[{i}]"
+        entry = _keys(entry, CLAIM_KEYS, w)
+        missing = [k for k in ("name", "metric", "methods", "against") if k not in entry]
+        if missing:
+            raise ReportError(f"{w}: give {', '.join(missing)}", code=2)
+        values = dict(entry)
+        for key in ("methods", "against", "test_sets"):
+            v = values.get(key, [])
+            v = [v] if isinstance(v, str) else v
+            if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+                raise ReportError(f"{w}.{key}: must be a list of names, got {short(v)}", code=2)
+            values[key] = tuple(v)
+        try:
+            values["margin"] = float(values.get("margin", 0.0))
+            out.append(
+                Claim(**{**values, "name": str(values["name"]), "metric": str(values["metric"])})
+            )
+        except (TypeError, ValueError) as exc:
+            raise ReportError(f"{w}: {exc}", code=2) from None
+    return tuple(out)
 
 
 def _reference_value(value: Any, where: str) -> RefValue:
@@ -137,7 +233,8 @@ def _keys(data: Any, allowed: tuple[str, ...], where: str) -> dict:
 
 
 def parse_report_block(data: Any, where: str = "report") -> References:
-    """A suite's ``report:`` block: the references that normalise the aggregate statistics.
+    """A suite's ``report:`` block: the references that normalise the aggregate statistics
+    (its ``claims`` list is checked too, and read by :func:`parse_claims`).
 
     ```yaml
     report:
@@ -154,7 +251,8 @@ def parse_report_block(data: Any, where: str = "report") -> References:
     """
     if data is None:
         return References()
-    block = _keys(data, ("references",), where)
+    block = _keys(data, ("references", "claims"), where)
+    parse_claims(block.get("claims"), f"{where}.claims")  # checked here, read by parse_claims
     refs = block.get("references")
     if refs is None:
         return References()

@@ -19,7 +19,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from robench._typing import MAX_INTEGER, short
 from robench.registry import did_you_mean
-from robench.study.report_block import RANDOM, References, ReportError, parse_report_block
+from robench.study.report_block import (
+    RANDOM,
+    References,
+    ReportError,
+    parse_claims,
+    parse_report_block,
+)
 from robench.study.suite_file import SuiteError, load_with_includes
 from robench.trial import EvalConfig, TrialSpec
 
@@ -513,4 +519,17 @@ def _report_references(model: SuiteModel) -> References:
                 f"{key}: {value!r} is neither 'random' nor one of the suite's methods"
                 f"{did_you_mean(value, [RANDOM, *model.methods])}"
             )
+    block = model.report if isinstance(model.report, dict) else {}
+    try:
+        claims = parse_claims(block.get("claims"))
+    except ReportError as exc:
+        raise SuiteError(str(exc)) from None
+    for i, claim in enumerate(claims):
+        for key in ("methods", "against"):
+            for name in getattr(claim, key):
+                if name not in model.methods:
+                    raise SuiteError(
+                        f"report.claims[{i}].{key}: {name!r} is not one of the suite's methods"
+                        f"{did_you_mean(name, list(model.methods))}"
+                    )
     return refs
