@@ -496,6 +496,10 @@ def test_the_suites_claims_are_tested_by_the_report(tmp_path):
     result = CliRunner().invoke(app, ["report", "--results", str(store)], env={"COLUMNS": "80"})
     assert result.exit_code == 0, result.output
     assert "Claims" in result.output and "not supported at this budget" in result.output
+    from robench.report.html import render_html
+
+    page = render_html(r, figure_paths=[])
+    assert 'id="claims"' in page and "not supported at this budget" in page
 
 
 @pytest.mark.parametrize(

@@ -132,6 +132,17 @@ def _sections(report: Report, with_paper: bool) -> list[dict]:
                 "blocks": blocks,
             }
         )
+    if not report.claims.empty:
+        from robench.report.claims import CLAIMS_EXPLANATION, claims_rows
+
+        sections.append(
+            {
+                "title": "Claims",
+                "anchor": "claims",
+                "explain": CLAIMS_EXPLANATION,
+                "blocks": [{"tables": [_table(*claims_rows(report))]}],
+            }
+        )
     if not report.diagnostics.empty:
         sections.append(
             {
