@@ -91,7 +91,7 @@ def num(x: float) -> str:
     """A return or score: 3 significant figures below 100, whole numbers above, − for minus."""
     if x is None or not np.isfinite(x):
         return "–"
-    text = f"{x:.0f}" if abs(x) >= 100 else f"{x:.3g}" if abs(x) >= 1 else f"{x:.2f}"
+    text = f"{x:.0f}" if abs(x) >= 99.95 else f"{x:#.3g}" if abs(x) >= 0.995 else f"{x:.2f}"
     return text.replace("-", "−")
 
 
