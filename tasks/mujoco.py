@@ -171,6 +171,7 @@ class MujocoTask(Task):
 
     def make_unwrapped(self, params: Mapping[str, float] | None = None, **kwargs: Any):
         """The parametric env without a time limit (what the rollout core steps)."""
+        route_mujoco_warnings()
         return _parametric_class(self._base_class())(self, params, **kwargs)
 
     def make_stepper(self, n: int, **kwargs: Any):
@@ -209,6 +210,29 @@ class MujocoTask(Task):
         if "friction" in params:
             model.geom_friction[:, 0] = params["friction"]
         mujoco.mj_setConst(model, env.data)
+
+
+_WARNED: set[str] = set()
+
+
+def route_mujoco_warnings() -> None:
+    """Print each MuJoCo warning once per process, on stderr, instead of at every compile.
+
+    MuJoCo 4 warns that Half Cheetah's v5 XML uses the deprecated ``settotalmass`` each time
+    the model is compiled: hundreds of identical lines in a study's log. A warning handler
+    changes no number (MuJoCo's physics and its ``data.warning`` counters are untouched); it
+    only decides what is printed."""
+    import sys
+
+    import mujoco
+
+    def once(message: str) -> None:
+        if message not in _WARNED:
+            _WARNED.add(message)
+            sys.stderr.write(f"MuJoCo warning (shown once): {message}\n")
+
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(once)
 
 
 class ReacherTask(MujocoTask):

@@ -200,3 +200,20 @@ def test_distributions_are_the_papers():
         t = robench.make_task(name)
         x = t.dist.sample(np.random.default_rng(0), 200)
         assert t.space.contains(x).all()
+
+
+def test_a_mujoco_warning_is_printed_once_per_process(capfd):
+    """Half Cheetah's v5 XML uses the deprecated settotalmass, which MuJoCo 4 warns about at
+    every compile: robench prints it once, and the model is the one MuJoCo compiles."""
+    import mujoco
+    import numpy as np
+    from robench.tasks import mujoco as tasks_mujoco
+
+    task = robench.make_task("half-cheetah")
+    tasks_mujoco._WARNED.clear()
+    envs = [task.make_unwrapped() for _ in range(3)]
+    err = capfd.readouterr().err
+    assert err.count("settotalmass") == 1, err
+    assert mujoco.get_mju_user_warning() is not None
+    plain = mujoco.MjModel.from_xml_path(envs[0].fullpath)  # the warning handler changes no mass
+    np.testing.assert_array_equal(envs[0]._nominal["body_mass"], plain.body_mass)
