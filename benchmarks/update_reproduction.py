@@ -282,25 +282,36 @@ def budget_block(report, figures: Path | None) -> tuple[str, dict[str, str]]:
     if figures is not None:
         plot_validation_curves(report, "half-cheetah", figures / "budget-half-cheetah.png")
     parts = []
-    for col, panel_k, title in CURVE_PANELS[1:]:
+    planned = report.planned
+    for col, _panel_k, title in CURVE_PANELS[1:]:
         metric, _ = PANEL_METRICS[col]
         series = {}
         for method in report.methods:
-            k = _uor_k(report, method, "half-cheetah", panel_k)
-            frame = points(report, method, "half-cheetah", k, metric)
-            if not frame.empty:
-                label = method_label(method) + ("" if k is None else f" k={k:g}")
-                series[(method, label)] = frame
+            ks = sorted(planned[planned.method == method]["train_k"].dropna().unique())
+            for k in ks or [None]:
+                frame = points(report, method, "half-cheetah", k, metric)
+                if not frame.empty:
+                    label = method_label(method) + ("" if k is None else f" k={k:g}")
+                    series[(method, label)] = frame
         if not series:
             continue
         steps = sorted({float(s) for f in series.values() for s in f["share"]})
         wanted = [s for s in steps if s in (0.0625, 0.125, 0.5, 1.0)]
-        header = ["method", *(f"{8 * s:g} × 10⁶ steps" for s in wanted), "seeds"]
+        base = next((f for (m, _), f in series.items() if m == "dr-g"), None)
+        base_means = None if base is None else base.groupby("share")["value"].mean()
+        at = pd.concat(series.values()).groupby("share")["env_steps"].mean()
+        header = ["method", *(f"{at[s] / 1e6:.1f} × 10⁶ steps" for s in wanted), "seeds"]
+        if base_means is not None:
+            header.append(f"DR-G minus it: at {at.get(0.125, np.nan) / 1e6:.1f} → at the end")
         body = []
-        for (_, label), frame in series.items():
+        for (method, label), frame in series.items():
             g = frame.groupby("share")["value"]
             means, n = g.mean(), g.count()
-            body.append([label, *(num(means.get(s, np.nan)) for s in wanted), f"{int(n.max())}"])
+            row = [label, *(num(means.get(s, np.nan)) for s in wanted), f"{int(n.max())}"]
+            if base_means is not None:
+                gaps = [base_means.get(s, np.nan) - means.get(s, np.nan) for s in (0.125, 1.0)]
+                row.append("–" if method == "dr-g" else f"{num(gaps[0])} → {num(gaps[1])}")
+            body.append(row)
         parts += [f"#### {title}, held-out, Half Cheetah", "", md_table(header, body), ""]
     done = int((report.planned.status == "done").sum())
     facts["budget_done"] = f"{done}"

@@ -103,3 +103,18 @@ def test_the_second_store_reports_with_paper(tmp_path):
     done = report.planned[report.planned.status == "done"]
     for task in done["task"].unique():
         assert f"curves-{task}.png" in names and f"validation-{task}.png" in names, task
+
+
+def test_the_budget_arm_block_reads_a_store_with_curves():
+    """The budget arm's block on the second edition's store (it has Half Cheetah, DR-G and
+    both UOR methods with held-out curves), so that its code runs before the arm's trials
+    exist: one row per method and k, and DR-G's gap to each."""
+    report = build_report(up.STORE, tasks=["half-cheetah"])
+    text, facts = up.budget_block(report, None)
+    if not (report.planned.status == "done").any():
+        assert "No trial" in text
+        return
+    assert "#### E_1, held-out, Half Cheetah" in text
+    assert "| DR-G |" in text and "DR-G minus it" in text
+    assert "| DB-UOR k=21 |" in text or "| DB-UOR k=1 |" in text
+    assert int(facts["budget_done"]) >= 1
