@@ -34,3 +34,4 @@ done
 wait "$job"; rc=$?
 commit
 echo "$SUITE suite finished with exit code $rc after $(( $(date +%s) - start )) s"
+exit "$rc"  # a stopped run stops whatever script called this one

@@ -428,7 +428,9 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f["curves_across"] = curves_across_block(report)
     f["diagnostics"] = strip_heading(diagnostics_markdown(report, level="###"))
     f["learned"] = learned_markdown(report).strip()
-    budget = build_report(BUDGET_STORE) if (BUDGET_STORE / "suite.json").exists() else None
+    budget = None
+    if list(BUDGET_STORE.glob("*/DONE")):  # a store with a finished trial (else: not started)
+        budget = build_report(BUDGET_STORE)
     if budget is not None:
         f.update(status_facts(budget, BUDGET_STORE, "budget"))
     else:
