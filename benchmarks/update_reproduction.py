@@ -46,6 +46,7 @@ from robench.report.render import (
     diagnostics_markdown,
     tables_markdown,
 )
+from robench.report.render import _md_table as md_table
 
 ROOT = Path(__file__).resolve().parent.parent
 STORE = ROOT / "results" / "reference" / "reduced-2"
@@ -102,11 +103,6 @@ def ci(point: float, low: float, high: float) -> str:
 def duration(seconds: float) -> str:
     h, m = divmod(round(seconds / 60), 60)
     return f"{h} h {m:02d} min" if h else f"{m} min"
-
-
-def md_table(header: list[str], body: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in body])
 
 
 # ---------------------------------------------------------------------------------------------

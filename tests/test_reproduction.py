@@ -47,22 +47,23 @@ def prose(template: str) -> str:
     return up.PLACEHOLDER.sub(" ", text)
 
 
+def typed_figures(template: str) -> set[str]:
+    """The decimal and thousands figures of a template's prose, besides the settings."""
+    text = prose(template)
+    found = set(re.findall(r"(?<![\w.])[−-]?\d+\.\d+", text)) - SETTING_LITERALS
+    return found | set(re.findall(r"\d{1,3}(?:,\d{3})+", text))
+
+
 def test_the_template_types_no_measured_figure():
     """Every measured number of the page is generated: the template's prose holds no decimal
     figure (and no thousands) besides the suites' settings."""
-    text = prose(up.TEMPLATE.read_text())
-    decimals = set(re.findall(r"(?<![\w.])[−-]?\d+\.\d+", text)) - SETTING_LITERALS
-    assert not decimals, f"figures typed into the template: {sorted(decimals)}"
-    thousands = re.findall(r"\d{1,3}(?:,\d{3})+", text)
-    assert not thousands, f"figures typed into the template: {thousands}"
+    found = typed_figures(up.TEMPLATE.read_text())
+    assert not found, f"figures typed into the template: {sorted(found)}"
 
 
 @pytest.mark.parametrize("typed", ["DR-G reached 1,476 here", "an IQM of 0.87", "−4.83 on Reacher"])
 def test_the_template_check_catches_a_typed_figure(typed):
-    text = prose(up.TEMPLATE.read_text() + "\n" + typed)
-    found = set(re.findall(r"(?<![\w.])[−-]?\d+\.\d+", text)) - SETTING_LITERALS
-    found |= set(re.findall(r"\d{1,3}(?:,\d{3})+", text))
-    assert found
+    assert typed_figures(up.TEMPLATE.read_text() + "\n" + typed)
 
 
 def test_every_placeholder_is_filled_and_an_unknown_one_is_an_error():

@@ -144,8 +144,9 @@ def assess_claims(
                 best, best_iqm = None, -np.inf
                 for rival, theirs in rivals.items():
                     _, y = _common(mine, theirs)
-                    if y and aggregate.aggregate_iqm(y) > best_iqm:
-                        best, best_iqm = rival, aggregate.aggregate_iqm(y)
+                    iqm = aggregate.aggregate_iqm(y) if y else -np.inf
+                    if iqm > best_iqm:
+                        best, best_iqm = rival, iqm
                 if best is None:
                     continue
                 x, y = _common(mine, rivals[best])
@@ -206,14 +207,11 @@ def claims_markdown(report: Report, level: str = "##") -> str:
     """The claims section as Markdown ("" when the suite declares none)."""
     if report.claims.empty:
         return ""
+    from robench.report.render import _md_table  # render imports this module when it renders
+
     return "\n".join(
-        [f"{level} Claims", "", CLAIMS_EXPLANATION, "", _markdown_table(*claims_rows(report)), ""]
+        [f"{level} Claims", "", CLAIMS_EXPLANATION, "", _md_table(*claims_rows(report)), ""]
     )
-
-
-def _markdown_table(header: list[str], body: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in body])
 
 
 VERDICT_COLORS = {
