@@ -1,8 +1,9 @@
-# Walker 2d beside the reduced reproduction (suites/reduced.yaml): the same methods, k, seeds,
-# round size (16 episodes per iteration for every method), budget (10^6 env steps per trial),
-# PPO and test sets as its Hopper and Half Cheetah, as a suite of its own so that the finished
-# 90-trial study and its document stay complete while these 30 trials run.
-#   benchmarks/run_study.sh suites/reduced-walker.yaml reduced-walker
+# A record of the first edition (suites/reduced-first.yaml): Walker 2d beside it, as a suite
+# of its own, with the same methods, k, seeds, round size (16 episodes per iteration for every
+# method), budget (10^6 env steps per trial), PPO and test sets as its Hopper and Half Cheetah.
+# 24 of its 30 trials ran (results/reference/reduced-walker/, `robench report` reports them);
+# its UOR trials are method version 0 (the first edition's `batch` advantage rule), which
+# today's code would retrain. The second edition, suites/reduced.yaml, includes Walker 2d.
 name: reduced-walker
 tasks: [walker2d]
 methods:
