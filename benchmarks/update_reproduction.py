@@ -35,6 +35,8 @@ from robench.report.claims import plot_claims
 from robench.report.files import write_report_files
 from robench.report.learning_curves import (
     PANEL_METRICS,
+    gap_curves,
+    plot_gap_curves,
     plot_validation_curves,
     points,
     validation_aggregate,
@@ -269,14 +271,33 @@ def curves_across_block(report) -> str:
     return "\n".join(parts).strip()
 
 
+def second_edition_steps(task: str = "half-cheetah") -> float:
+    """The second edition's budget on ``task`` in env steps (its suite's plan)."""
+    from robench.study.suite import build_suite
+    from robench.study.suite_file import load_with_includes
+
+    suite = build_suite(load_with_includes(SUITE_FILE))
+    budget = next(t.budget for t in suite.trials if t.task == task)
+    if budget.unit != "env_steps":
+        raise ValueError(f"{SUITE_FILE.name}: {task}'s budget is in {budget.unit}, not env steps")
+    return float(budget.amount)
+
+
+BUDGET_FIGURES = ("budget-half-cheetah.png", "budget-gap-half-cheetah.png")
+
+
 def budget_block(report, figures: Path | None) -> tuple[str, dict[str, str]]:
     """The budget arm: each method's held-out E_1 and worst 10% at a few budgets, and the gap
     to DR-G at the second edition's budget and at the arm's."""
     facts: dict[str, str] = {}
     if report is None or report.planned.empty or not (report.planned.status == "done").any():
         return "No trial of the budget arm has finished yet.", facts
+    second = second_edition_steps()
+    marks = ((second, "the second edition's budget"),)
     if figures is not None:
-        plot_validation_curves(report, "half-cheetah", figures / "budget-half-cheetah.png")
+        plot_validation_curves(report, "half-cheetah", figures / BUDGET_FIGURES[0], marks=marks)
+        plot_gap_curves(report, "half-cheetah", figures / BUDGET_FIGURES[1], marks=marks)
+    gaps = gap_curves(report, "half-cheetah", "dr-g")
     parts = []
     planned = report.planned
     for col, _panel_k, title in CURVE_PANELS[1:]:
@@ -287,26 +308,30 @@ def budget_block(report, figures: Path | None) -> tuple[str, dict[str, str]]:
             for k in ks or [None]:
                 frame = points(report, method, "half-cheetah", k, metric)
                 if not frame.empty:
-                    label = method_label(method) + ("" if k is None else f" k={k:g}")
-                    series[(method, label)] = frame
+                    series[(method, k)] = frame
         if not series:
             continue
         steps = sorted({float(s) for f in series.values() for s in f["share"]})
         wanted = [s for s in steps if s in (0.0625, 0.125, 0.5, 1.0)]
-        base = next((f for (m, _), f in series.items() if m == "dr-g"), None)
-        base_means = None if base is None else base.groupby("share")["value"].mean()
         at = pd.concat(series.values()).groupby("share")["env_steps"].mean()
+        # the share of the arm's budget nearest the second edition's (1/8 of 8 × 10⁶ steps)
+        near = min(at.index, key=lambda s: abs(at[s] - second))
         header = ["method", *(f"{at[s] / 1e6:.1f} × 10⁶ steps" for s in wanted), "seeds"]
-        if base_means is not None:
-            header.append(f"DR-G minus it: at {at.get(0.125, np.nan) / 1e6:.1f} → at the end")
+        has_base = ("dr-g", None) in series
+        if has_base:
+            header.append(f"DR-G minus it: at {at[near] / 1e6:.1f} → at the end")
         body = []
-        for (method, label), frame in series.items():
+        for (method, k), frame in series.items():
             g = frame.groupby("share")["value"]
             means, n = g.mean(), g.count()
+            label = method_label(method) + ("" if k is None else f" k={k:g}")
             row = [label, *(num(means.get(s, np.nan)) for s in wanted), f"{int(n.max())}"]
-            if base_means is not None:
-                gaps = [base_means.get(s, np.nan) - means.get(s, np.nan) for s in (0.125, 1.0)]
-                row.append("–" if method == "dr-g" else f"{num(gaps[0])} → {num(gaps[1])}")
+            if has_base:
+                mine = gaps[(gaps.metric == metric) & (gaps.method == method)]
+                mine = mine[mine.train_k.isna()] if k is None else mine[mine.train_k == k]
+                gap = mine.set_index("share")["gap"]
+                lead = [gap.get(s, np.nan) for s in (near, max(at.index))]
+                row.append("–" if method == "dr-g" else f"{num(lead[0])} → {num(lead[1])}")
             body.append(row)
         parts += [f"#### {title}, held-out, Half Cheetah", "", md_table(header, body), ""]
     done = int((report.planned.status == "done").sum())
@@ -379,7 +404,7 @@ def figures_block(written: list[str]) -> str:
             "Held-out learning curves per task",
             [f for f in written if f.startswith("validation-") and f != "validation-aggregate.png"],
         ),
-        ("The budget arm (Half Cheetah, 8 × 10⁶ steps)", ["budget-half-cheetah.png"]),
+        ("The budget arm (Half Cheetah, 8 × 10⁶ steps)", list(BUDGET_FIGURES)),
         (
             "Statistics across tasks",
             [f for f in written if f.split("-")[0] in ("profile", "aggregate", "improvement")],
@@ -412,7 +437,7 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     written: list[str] = []
     if figures is not None:
         figures.mkdir(parents=True, exist_ok=True)
-        for name in ("claims.png", "budget-half-cheetah.png"):  # redrawn below, if at all
+        for name in ("claims.png", *BUDGET_FIGURES):  # redrawn below, if at all
             (figures / name).unlink(missing_ok=True)
         written = [p.name for p in write_report_files(report, figures, with_paper=True)]
     notes = "".join(f"> {n}\n\n" for n in report.notes)
@@ -434,7 +459,7 @@ def facts(figures: Path | None = None) -> dict[str, str]:
         f.update({f"budget_{k}": "–" for k in ("worker_hours", "span", "env_steps", "rate")})
     f["budget"], extra = budget_block(budget, figures)
     if figures is not None:  # drawn by claims_block and budget_block
-        written += [n for n in ("claims.png", "budget-half-cheetah.png") if (figures / n).exists()]
+        written += [n for n in ("claims.png", *BUDGET_FIGURES) if (figures / n).exists()]
     f.update({k: v for k, v in extra.items() if k not in f})
     if figures is None:  # the page names the figures committed beside it
         written = sorted(p.name for p in FIGURES.glob("*.png")) if FIGURES.exists() else []

@@ -106,12 +106,12 @@ def test_the_second_store_reports_with_paper(tmp_path):
         assert f"curves-{task}.png" in names and f"validation-{task}.png" in names, task
 
 
-def test_the_budget_arm_block_reads_a_store_with_curves():
+def test_the_budget_arm_block_reads_a_store_with_curves(tmp_path):
     """The budget arm's block on the second edition's store (it has Half Cheetah, DR-G and
     both UOR methods with held-out curves), so that its code runs before the arm's trials
-    exist: one row per method and k, and DR-G's gap to each."""
+    exist: one row per method and k, DR-G's gap to each, and both figures."""
     report = build_report(up.STORE, tasks=["half-cheetah"])
-    text, facts = up.budget_block(report, None)
+    text, facts = up.budget_block(report, tmp_path)
     if not (report.planned.status == "done").any():
         assert "No trial" in text
         return
@@ -119,3 +119,10 @@ def test_the_budget_arm_block_reads_a_store_with_curves():
     assert "| DR-G |" in text and "DR-G minus it" in text
     assert "| DB-UOR k=21 |" in text or "| DB-UOR k=1 |" in text
     assert int(facts["budget_done"]) >= 1
+    assert all((tmp_path / name).exists() for name in up.BUDGET_FIGURES)
+
+
+def test_the_second_editions_budget_comes_from_its_suite():
+    assert up.second_edition_steps("half-cheetah") == 1e6
+    with pytest.raises(ValueError, match="iterations"):
+        up.second_edition_steps("reacher")

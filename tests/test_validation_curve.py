@@ -136,3 +136,27 @@ def test_a_report_of_a_tiny_suite_draws_the_curves(tmp_path):
     v = pd.read_csv(tmp_path / "curvy" / row.trial_id / "validation.csv")
     returns = v[v.point == row.point]["return"].to_numpy()
     assert row.value == metrics.worst_fraction(returns, 0.1) == returns.min()
+    # DR-G's lead over DB-UOR k = 21 on E_1 at each point, by hand from the points
+    from robench.report.learning_curves import gap_curves, plot_gap_curves
+
+    gaps = gap_curves(report, "reacher", "dr-g")
+    assert set(gaps.metric) == {"E0", "E1", "worst10"}
+    assert set(gaps.method) == {"db-uor"} and set(gaps.train_k) == {0.0, 1.0, 21.0}
+    mine = gaps[(gaps.metric == "E1") & (gaps.train_k == 21.0)].set_index("share")
+    base, uor = (
+        points(report, "dr-g", "reacher", None, "E1"),
+        points(report, "db-uor", "reacher", 21.0, "E1"),
+    )
+    for share in (0.5, 1.0):
+        want = base[base.share == share]["value"].mean() - uor[uor.share == share]["value"].mean()
+        assert mine.loc[share, "gap"] == pytest.approx(want, abs=1e-12)
+        assert mine.loc[share, "seeds"] == 2
+    drawn = plot_gap_curves(report, "reacher", tmp_path / "gap.png", marks=((600.0, "half"),))
+    assert (tmp_path / "gap.png").exists() and set(drawn) == {
+        "DB-UOR (k=0)",
+        "DB-UOR (k=1)",
+        "DB-UOR (k=21)",
+    }
+    assert gap_curves(report, "reacher", "mrpo").empty  # no such baseline's points: no rows
+    assert plot_gap_curves(report, "reacher", tmp_path / "none.png", baseline="mrpo") == {}
+    assert not (tmp_path / "none.png").exists()

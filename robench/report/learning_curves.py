@@ -25,6 +25,8 @@ from robench.report.tables import Report, metric_value
 
 __all__ = [
     "VALIDATION_FILE",
+    "gap_curves",
+    "plot_gap_curves",
     "plot_validation_aggregate",
     "plot_validation_curves",
     "points",
@@ -73,9 +75,21 @@ def _panels(report: Report, task: str):
         yield col, metric, title, drawn
 
 
-def plot_validation_curves(report: Report, task: str, out: str | Path) -> dict:
+def _draw_marks(ax, marks) -> None:
+    for x, label in marks:
+        ax.axvline(x, color="0.4", linestyle="--", linewidth=0.8)
+        ax.annotate(
+            label, (x, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -3),
+            textcoords="offset points", ha="left", va="top", fontsize=7, color="0.3",
+        )  # fmt: skip
+
+
+def plot_validation_curves(
+    report: Report, task: str, out: str | Path, *, marks: tuple[tuple[float, str], ...] = ()
+) -> dict:
     """E_0, E_1 and the worst 10% of the validation set against env steps, mean ± std over
-    seeds (at each point, over the trials that reached it).
+    seeds (at each point, over the trials that reached it). ``marks``: ``(env steps, label)``
+    pairs drawn as dashed vertical lines (a shorter study's budget, say).
 
     Returns:
         ``{method: {metric: (points,) mean}}``; ``{}`` (and no file) without validation data.
@@ -94,6 +108,7 @@ def plot_validation_curves(report: Report, task: str, out: str | Path) -> dict:
             ax.plot(x, mean, marker="o", markersize=3, label=label, color=color)
             ax.fill_between(x, mean - std, mean + std, alpha=0.2, color=color)
             drawn.setdefault(method, {})[metric] = mean
+        _draw_marks(ax, marks)
         ax.set_title(f"{title}, validation set")
         ax.set_xlabel("env steps sampled")
         if ax.get_legend_handles_labels()[0]:
@@ -105,6 +120,98 @@ def plot_validation_curves(report: Report, task: str, out: str | Path) -> dict:
         out,
         ylabel="return (held-out validation environments)",
         title=f"{task_label(task)}: learning curves on held-out environments (± std)",
+    )
+
+
+GAP_COLUMNS = ["metric", "method", "train_k", "share", "env_steps", "gap", "seeds"]
+
+
+def gap_curves(report: Report, task: str, baseline: str = "dr-g") -> pd.DataFrame:
+    """How far each method trails ``baseline`` on ``task``'s validation set as the budget
+    grows: at each share of the budget, the baseline's mean over seeds minus the method's, per
+    panel metric (E_0, E_1, worst 10%) and for every k a method trained at (the baseline, if a
+    UOR method, at the panel's k). A positive gap is the baseline's lead; a gap that shrinks
+    with env steps says the method catches up. A share enters when both sides reached it.
+
+    Returns:
+        One row per (metric, method, k, share): columns :data:`GAP_COLUMNS` (``env_steps``
+        the mean over both sides' trials, ``seeds`` the fewer of the two sides' counts);
+        empty without the baseline's points.
+    """
+    rows = []
+    planned = report.planned
+    for col, panel_k, _title in CURVE_PANELS:
+        metric, _ = PANEL_METRICS[col]
+        base = points(report, baseline, task, _uor_k(report, baseline, task, panel_k), metric)
+        if base.empty:
+            continue
+        base_by = base.groupby("share")
+        for method in report.methods:
+            if method == baseline:
+                continue
+            mine = planned[(planned.method == method) & (planned.task == task)]
+            for k in sorted(mine["train_k"].dropna().unique()) or [None]:
+                frame = points(report, method, task, k, metric)
+                if frame.empty:
+                    continue
+                by = frame.groupby("share")
+                for share in sorted(set(by.groups) & set(base_by.groups)):
+                    b, m = base_by.get_group(share), by.get_group(share)
+                    rows.append(
+                        (
+                            metric, method, None if k is None else float(k), float(share),
+                            float(pd.concat([b, m])["env_steps"].mean()),
+                            float(b["value"].mean() - m["value"].mean()),
+                            int(min(len(b), len(m))),
+                        )
+                    )  # fmt: skip
+    return pd.DataFrame(rows, columns=GAP_COLUMNS)
+
+
+def plot_gap_curves(
+    report: Report,
+    task: str,
+    out: str | Path,
+    *,
+    baseline: str = "dr-g",
+    marks: tuple[tuple[float, str], ...] = (),
+) -> dict:
+    """:func:`gap_curves` drawn: one panel per metric, the baseline's lead over each method
+    against env steps, with a zero line (level with the baseline) and ``marks`` as in
+    :func:`plot_validation_curves`.
+
+    Returns:
+        ``{label: {metric: (points,) gaps}}``; ``{}`` (and no file) without data.
+    """
+    data = gap_curves(report, task, baseline)
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=100)
+    drawn: dict = {}
+    for ax, (col, _panel_k, title) in zip(axes, CURVE_PANELS):
+        metric, _ = PANEL_METRICS[col]
+        here = data[data.metric == metric]
+        for (method, k), frame in here.groupby(["method", "train_k"], dropna=False, sort=False):
+            label = method_label(method) + ("" if pd.isna(k) else f" (k={k:g})")
+            color = f"C{report.methods.index(method) % 10}"
+            style = "-" if pd.isna(k) or k == _uor_k(report, method, task, _panel_k) else ":"
+            ax.plot(frame["env_steps"], frame["gap"], marker="o", markersize=3,
+                    linestyle=style, color=color, label=label)  # fmt: skip
+            drawn.setdefault(label, {})[metric] = frame["gap"].to_numpy()
+        if len(here):
+            ax.axhline(0.0, color="0.2", linewidth=0.8)
+        _draw_marks(ax, marks)
+        ax.set_title(f"{title}: {method_label(baseline)} minus the method")
+        ax.set_xlabel("env steps sampled")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    return save_panels(
+        fig,
+        axes,
+        drawn,
+        out,
+        ylabel=f"{method_label(baseline)}'s lead (held-out return)",
+        title=f"{task_label(task)}: {method_label(baseline)}'s lead on held-out environments "
+        "(mean over seeds; solid: the panel's k)",
     )
 
 
