@@ -467,6 +467,13 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f["claims_figure"] = (
         "![claims](reproduction/claims.png)" if "claims.png" in written else "(No figure yet.)"
     )
+    gap = BUDGET_FIGURES[1]
+    f["budget_figure"] = (
+        f"DR-G's lead over each method at every point of the held-out curve, the second "
+        f"edition's budget marked:\n\n![budget-gap](reproduction/{gap})"
+        if gap in written
+        else ""  # the block above already says that no trial has finished
+    )
     k1, k21 = ess_limit(1), ess_limit(21)
     f["ess_limit_k1"], f["ess_limit_k21"] = f"{k1:.2f}", f"{k21:.3f}"
     return f
@@ -491,7 +498,8 @@ def render(values: dict[str, str], template: str | None = None) -> str:
     missing = sorted({m for m in PLACEHOLDER.findall(text) if m not in values})
     if missing:
         raise KeyError(f"{TEMPLATE.name} names values facts() does not give: {missing}")
-    return PLACEHOLDER.sub(lambda m: values[m.group(1)], text)
+    page = PLACEHOLDER.sub(lambda m: values[m.group(1)], text)
+    return re.sub(r"\n{3,}", "\n\n", page)  # an empty value leaves no gap
 
 
 def page_with_figures_if(figures: bool) -> str:
