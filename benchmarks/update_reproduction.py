@@ -339,6 +339,45 @@ def budget_block(report, figures: Path | None) -> tuple[str, dict[str, str]]:
     return "\n".join(parts).strip(), facts
 
 
+def own_target_block(report) -> tuple[str, dict[str, str]]:
+    """Did k = 21 optimise its own target? Per task and UOR method, the tail metrics (E_21
+    and the worst 10%) of the policies trained at k = 1 and at k = 21, mean over seeds, on
+    each test set, and how often the k = 21 policy scores higher."""
+    scores = report.scores  # every metric of every trial (the tables keep a k's own metric)
+    facts: dict[str, str] = {}
+    parts = []
+    for test_set in report.test_sets:
+        here = scores[(scores.test_set == test_set) & scores.method.isin(UOR)]
+        body, wins, pairs = [], {"E21": 0, "worst10": 0}, 0
+        for task in report.tasks:
+            for method in UOR:
+                cell = here[(here.task == task) & (here.method == method)]
+                means = cell.groupby(["train_k", "metric"])["value"].mean()
+                if (1.0, "E21") not in means.index or (21.0, "E21") not in means.index:
+                    continue
+                pairs += 1
+                row = [task_label(task), method_label(method)]
+                for metric in ("E21", "worst10"):
+                    low, high = means[(1.0, metric)], means[(21.0, metric)]
+                    wins[metric] += int(high > low)
+                    row.append(f"{num(low)} → {num(high)}")
+                body.append(row)
+        if not body:
+            continue
+        key = "in" if test_set == report.test_sets[0] else "out"
+        facts[f"k21_pairs_{key}"] = f"{pairs}"
+        facts[f"k21_wins_e21_{key}"] = f"{wins['E21']}"
+        facts[f"k21_wins_worst10_{key}"] = f"{wins['worst10']}"
+        header = ["task", "method", "E_21: k = 1 → k = 21", "worst 10%: k = 1 → k = 21"]
+        parts += [f"#### {test_set}", "", md_table(header, body), ""]
+        parts.append(
+            f"The k = 21 policy scores higher on E_21 in {wins['E21']} of {pairs} and on the "
+            f"worst 10% in {wins['worst10']} of {pairs} (task, method) pairs on this test set."
+        )
+        parts.append("")
+    return "\n".join(parts).strip() or "No UOR trial at both k = 1 and k = 21 yet.", facts
+
+
 def anchors() -> dict[str, tuple[float, float, int]]:
     """Per task: (mean, std, seeds) of the plain-PPO anchor's returns."""
     out = {}
@@ -449,6 +488,8 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f["curves_across"] = curves_across_block(report)
     f["diagnostics"] = strip_heading(diagnostics_markdown(report, level="###"))
     f["learned"] = learned_markdown(report).strip()
+    f["own_target"], own = own_target_block(report)
+    f.update(own)
     budget = None
     if list(BUDGET_STORE.glob("*/DONE")):  # a store with a finished trial (else: not started)
         budget = build_report(BUDGET_STORE)

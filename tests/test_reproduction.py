@@ -126,3 +126,39 @@ def test_the_second_editions_budget_comes_from_its_suite():
     assert up.second_edition_steps("half-cheetah") == 1e6
     with pytest.raises(ValueError, match="iterations"):
         up.second_edition_steps("reacher")
+
+
+def test_the_own_target_block_reads_the_tail_metrics_of_both_k_from_the_trials():
+    """One cell recomputed from eval.csv by hand (the worst 10% of a seed's 100 in-range
+    returns, then the mean over seeds), and the count of the sentence from the table's rows."""
+    import json
+
+    import numpy as np
+    import pandas as pd
+
+    from robench import metrics
+
+    report = build_report(up.STORE, tasks=["hopper"])
+    text, facts = up.own_target_block(report)
+    by_k: dict[float, list[float]] = {1.0: [], 21.0: []}
+    for done in up.STORE.glob("*/DONE"):
+        spec = json.loads((done.parent / "trial.json").read_text())["spec"]
+        k = spec["method_config"].get("k")
+        if spec["method"] == "db-uor" and spec["task"].startswith("hopper") and k in by_k:
+            frame = pd.read_csv(done.parent / "eval.csv")
+            returns = frame[frame.test_set == "in-range"]["return"].to_numpy()
+            by_k[k].append(metrics.worst_fraction(returns, 0.1))
+    assert by_k[1.0] and by_k[21.0]  # the second edition's store is complete
+    cell = f"{up.num(np.mean(by_k[1.0]))} → {up.num(np.mean(by_k[21.0]))}"
+    in_range = text.split("#### out-of-range")[0]
+    row = next(line for line in in_range.splitlines() if line.startswith("| Hopper | DB-UOR |"))
+    assert row.rstrip(" |").endswith(cell)
+    rows = [line for line in in_range.splitlines() if line.startswith("| Hopper |")]
+
+    def higher(line: str, col: int) -> bool:
+        low, high = (float(x.replace("−", "-")) for x in line.split("|")[col].split("→"))
+        return high > low
+
+    assert facts["k21_pairs_in"] == str(len(rows))
+    assert facts["k21_wins_worst10_in"] == str(sum(higher(r, 4) for r in rows))
+    assert facts["k21_wins_e21_in"] == str(sum(higher(r, 3) for r in rows))

@@ -249,11 +249,11 @@ class Report:
     aggregate_info: dict[str, Any] = field(default_factory=dict)
     aggregate_notes: list[str] = field(default_factory=list)
     diagnostics: pd.DataFrame = field(default_factory=pd.DataFrame)
+    """What each method did in training
+    (:func:`~robench.report.diagnostics.training_diagnostics`)."""
     claims: pd.DataFrame = field(default_factory=pd.DataFrame)
     """The suite's ``report.claims`` tested across tasks
     (:func:`robench.report.claims.assess_claims`); empty when it declares none."""
-    """What each method did in training
-    (:func:`~robench.report.diagnostics.training_diagnostics`)."""
     provenance: dict[str, Any] = field(default_factory=dict)
     """Which code computed the finished trials
     (:func:`~robench.study.provenance.trial_provenance`)."""
