@@ -11,6 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+import first_edition as first  # noqa: E402
 import update_reproduction as up  # noqa: E402
 
 from robench.report import build_report  # noqa: E402
@@ -21,7 +22,7 @@ SETTING_LITERALS = {"0.1", "0.99"}
 
 
 def test_committed_stores_exist():
-    for store in (up.STORE, up.FIRST_STORE):
+    for store in (up.STORE, first.FIRST_STORE):
         assert (store / "suite.json").exists(), f"{store} is not committed"
         assert list(store.glob("*/DONE")), f"no finished trial in {store}"
 
@@ -73,22 +74,22 @@ def test_every_placeholder_is_filled_and_an_unknown_one_is_an_error():
 
 
 def test_the_first_edition_record_matches_its_store():
-    text = up.FIRST_DOC.read_text()
+    text = first.FIRST_DOC.read_text()
     for begin, end, block in (
-        (up.BEGIN, up.END, up.tables_block()),
-        (up.ERRATA_BEGIN, up.ERRATA_END, up.errata_block()),
+        (first.BEGIN, first.END, first.tables_block()),
+        (first.ERRATA_BEGIN, first.ERRATA_END, first.errata_block()),
     ):
         m = re.search(re.escape(begin) + r"\n(.*?)\n" + re.escape(end), text, re.S)
-        assert m, f"{up.FIRST_DOC.name} lost its markers {begin}"
+        assert m, f"{first.FIRST_DOC.name} lost its markers {begin}"
         assert m.group(1).strip() == block.strip(), (
-            f"{up.FIRST_DOC.name} differs from its store: "
+            f"{first.FIRST_DOC.name} differs from its store: "
             "run python benchmarks/update_reproduction.py"
         )
 
 
 def test_the_corrections_restate_the_first_store_by_hand():
     """The figures the review found, recomputed here from the store's curve files."""
-    v = up.errata_values()
+    v = first.errata_values()
     assert v["kept_min"] == v["kept_max"] == 1.0  # DB-UOR at k = 21 kept every episode
     assert 0.13 <= v["ess_min"] <= v["ess_max"] <= 0.16  # what the page called "kept"
     assert v["warmup_end"] == 300  # 30% of 1000 iterations
