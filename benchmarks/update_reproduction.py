@@ -493,6 +493,21 @@ def facts(figures: Path | None = None) -> dict[str, str]:
         f.update({"budget_state": "not started: 0 of 10 trials done", "budget_code": "–"})
         f.update({f"budget_{k}": "–" for k in ("worker_hours", "span", "env_steps", "rate")})
     f["budget"], extra = budget_block(budget, figures)
+    complete = f["study_state"] == f["budget_state"] == "complete"
+    f["status_reading"] = (
+        "Every number below is of these finished trials."
+        if complete
+        else "While a study runs, every number below is of the trials finished so far."
+    )
+    f["status_rerun"] = (
+        "Both stores are complete: `robench run suites/reduced.yaml --results results/reference "
+        "--dry-run` (and the same for `suites/reduced-budget.yaml`) lists every trial as done, "
+        "and `python benchmarks/update_reproduction.py` regenerates this page and its figures."
+        if complete
+        else "Resume both (finished trials are skipped, running ones resume from their committed "
+        "checkpoints): `nohup benchmarks/run_reduced_2.sh > results/reduced-2-run.log 2>&1 &`. "
+        "Then `python benchmarks/update_reproduction.py` regenerates this page and its figures."
+    )
     if figures is not None:  # drawn by claims_block and budget_block
         written += [n for n in ("claims.png", *BUDGET_FIGURES) if (figures / n).exists()]
     f.update({k: v for k, v in extra.items() if k not in f})

@@ -76,14 +76,15 @@ def _panels(report: Report, task: str):
 
 
 def _draw_marks(ax, marks) -> None:
-    """Dashed vertical lines, each labelled on the side with more room."""
+    """Dashed vertical lines, each labelled at the foot of the panel (legends sit above) on the
+    side with more room."""
     low, high = ax.get_xlim()
     for x, label in marks:
         right = x > (low + high) / 2
         ax.axvline(x, color="0.4", linestyle="--", linewidth=0.8)
         ax.annotate(
-            label, (x, 1.0), xycoords=("data", "axes fraction"), xytext=(-3 if right else 3, -3),
-            textcoords="offset points", ha="right" if right else "left", va="top", fontsize=7,
+            label, (x, 0.0), xycoords=("data", "axes fraction"), xytext=(-3 if right else 3, 3),
+            textcoords="offset points", ha="right" if right else "left", va="bottom", fontsize=7,
             color="0.3",
         )  # fmt: skip
 
