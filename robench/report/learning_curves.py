@@ -89,6 +89,15 @@ def _draw_marks(ax, marks) -> None:
         )  # fmt: skip
 
 
+def _finish_panel(ax, title: str, marks) -> None:
+    """A curve panel's marks, title, x label and legend (when something is drawn)."""
+    _draw_marks(ax, marks)
+    ax.set_title(title)
+    ax.set_xlabel("env steps sampled")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+
+
 def plot_validation_curves(
     report: Report, task: str, out: str | Path, *, marks: tuple[tuple[float, str], ...] = ()
 ) -> dict:
@@ -113,11 +122,7 @@ def plot_validation_curves(
             ax.plot(x, mean, marker="o", markersize=3, label=label, color=color)
             ax.fill_between(x, mean - std, mean + std, alpha=0.2, color=color)
             drawn.setdefault(method, {})[metric] = mean
-        _draw_marks(ax, marks)
-        ax.set_title(f"{title}, validation set")
-        ax.set_xlabel("env steps sampled")
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)
+        _finish_panel(ax, f"{title}, validation set", marks)
     return save_panels(
         fig,
         axes,
@@ -192,23 +197,19 @@ def plot_gap_curves(
     plt = _plt()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=100)
     drawn: dict = {}
-    for ax, (col, _panel_k, title) in zip(axes, CURVE_PANELS):
+    for ax, (col, panel_k, title) in zip(axes, CURVE_PANELS):
         metric, _ = PANEL_METRICS[col]
         here = data[data.metric == metric]
         for (method, k), frame in here.groupby(["method", "train_k"], dropna=False, sort=False):
             label = method_label(method) + ("" if pd.isna(k) else f" (k={k:g})")
             color = f"C{report.methods.index(method) % 10}"
-            style = "-" if pd.isna(k) or k == _uor_k(report, method, task, _panel_k) else ":"
+            style = "-" if pd.isna(k) or k == _uor_k(report, method, task, panel_k) else ":"
             ax.plot(frame["env_steps"], frame["gap"], marker="o", markersize=3,
                     linestyle=style, color=color, label=label)  # fmt: skip
             drawn.setdefault(label, {})[metric] = frame["gap"].to_numpy()
         if len(here):
             ax.axhline(0.0, color="0.2", linewidth=0.8)
-        _draw_marks(ax, marks)
-        ax.set_title(f"{title}: {method_label(baseline)} minus the method")
-        ax.set_xlabel("env steps sampled")
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)
+        _finish_panel(ax, f"{title}: {method_label(baseline)} minus the method", marks)
     return save_panels(
         fig,
         axes,
