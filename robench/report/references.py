@@ -4,7 +4,6 @@ cached in the suite's ``references.json``."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,7 +22,6 @@ from robench.study.report_block import (
     RefValue,
     ReportError,
     _check_pair,
-    parse_claims,
     parse_report_block,
 )
 
@@ -184,12 +182,9 @@ def suite_references(root: str | Path, suite: str) -> tuple[References, list[str
         except PluginError as exc:
             notes.append(f"the suite's plugins could not be loaded ({exc})")
     try:
-        refs = parse_report_block(data.get("report"))
-        block = data.get("report") if isinstance(data.get("report"), dict) else {}
-        claims = parse_claims(block.get("claims"))
+        return parse_report_block(data.get("report")), notes
     except ReportError as exc:
         raise ReportError(f"{path}: {exc}", code=2) from None
-    return dataclasses.replace(refs, claims=claims), notes
 
 
 def reference_text(value: RefValue) -> str:

@@ -233,8 +233,8 @@ def _keys(data: Any, allowed: tuple[str, ...], where: str) -> dict:
 
 
 def parse_report_block(data: Any, where: str = "report") -> References:
-    """A suite's ``report:`` block: the references that normalise the aggregate statistics
-    (its ``claims`` list is checked too, and read by :func:`parse_claims`).
+    """A suite's ``report:`` block: the references that normalise the aggregate statistics,
+    with its ``claims`` list (:func:`parse_claims`) in ``References.claims``.
 
     ```yaml
     report:
@@ -252,10 +252,10 @@ def parse_report_block(data: Any, where: str = "report") -> References:
     if data is None:
         return References()
     block = _keys(data, ("references", "claims"), where)
-    parse_claims(block.get("claims"), f"{where}.claims")  # checked here, read by parse_claims
+    claims = parse_claims(block.get("claims"), f"{where}.claims")
     refs = block.get("references")
     if refs is None:
-        return References()
+        return References(claims=claims)
     where = f"{where}.references"
     refs = _keys(refs, ("low", "high", "tasks"), where)
     values = {
@@ -276,7 +276,7 @@ def parse_report_block(data: Any, where: str = "report") -> References:
         entry = _keys(entry, REFERENCE_KEYS, w)
         tasks[str(task)] = {k: _reference_value(v, f"{w}.{k}") for k, v in entry.items()}
         _check_pair({**values, **tasks[str(task)]}, w)
-    return References(values.get("low"), values.get("high"), tasks)
+    return References(values.get("low"), values.get("high"), tasks, claims)
 
 
 def parse_reference_options(texts: Sequence[str]) -> References:

@@ -23,7 +23,6 @@ from robench.study.report_block import (
     RANDOM,
     References,
     ReportError,
-    parse_claims,
     parse_report_block,
 )
 from robench.study.suite_file import SuiteError, load_with_includes
@@ -519,12 +518,7 @@ def _report_references(model: SuiteModel) -> References:
                 f"{key}: {value!r} is neither 'random' nor one of the suite's methods"
                 f"{did_you_mean(value, [RANDOM, *model.methods])}"
             )
-    block = model.report if isinstance(model.report, dict) else {}
-    try:
-        claims = parse_claims(block.get("claims"))
-    except ReportError as exc:
-        raise SuiteError(str(exc)) from None
-    for i, claim in enumerate(claims):
+    for i, claim in enumerate(refs.claims):
         for key in ("methods", "against"):
             for name in getattr(claim, key):
                 if name not in model.methods:
