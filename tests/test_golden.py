@@ -8,6 +8,10 @@ the current versions, ``tests/golden/core-v<C>/<method>-v<M>.json`` (one entry p
 which carries the task version). A refactor, a docstring or a bit-identical speed-up leaves
 every digest as it is; a change of numbers fails with one line that says what to bump.
 
+The golden files record the simulator, numpy and Gymnasium versions they were made with
+(``environment``, :mod:`robench.environment`); under other installed versions the test fails
+first with one line naming both, since the digests then say nothing about the code.
+
 Regenerate after a deliberate bump (never to make a failing refactor pass):
 
     pytest tests/test_golden.py --write-golden
@@ -25,6 +29,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from robench import environment
 from robench.trial import EvalConfig, TrialSpec, run_trial
 from robench.versions import CORE_VERSION
 
@@ -111,17 +116,43 @@ def write_golden(request) -> bool:
     return bool(request.config.getoption("--write-golden"))
 
 
+def environment_failure(recorded: dict | None, current: dict | None = None) -> str | None:
+    """The one line a golden test fails with when the installed simulator, numpy or Gymnasium
+    is not the one its golden file was made with (None when they agree)."""
+    if not isinstance(recorded, dict):
+        return "the golden file records no environment: regenerate it under the locked versions"
+    diff = environment.differences(recorded, current)
+    if not diff:
+        return None
+    changes = ", ".join(
+        f"{name} {now} installed, golden files made with {was}" for name, (was, now) in diff.items()
+    )
+    return (
+        f"{changes}: the digests compare other physics, not the code; {environment.FIX}. "
+        "Moving them is a core version bump with new golden files (docs/reproducibility.md)"
+    )
+
+
 @pytest.mark.parametrize("method", list(METHODS))
 def test_golden_outputs(method, write_golden):
     """Each task's digest equals the golden file of the current core and method versions."""
     path = golden_path(method)
+    if not write_golden and path.exists():
+        failure = environment_failure(json.loads(path.read_text()).get("environment"))
+        if failure:
+            pytest.fail(failure, pytrace=False)
     measured = {}
     for task in TASKS:
         spec = golden_spec(method, task)
         measured[spec.resolve()["task"]] = digest(spec)
     if write_golden:
         path.parent.mkdir(parents=True, exist_ok=True)
-        body = {"core_version": CORE_VERSION, "method": method, "trials": measured}
+        body = {
+            "core_version": CORE_VERSION,
+            "environment": {k: v for k, v in environment.installed().items() if v},
+            "method": method,
+            "trials": measured,
+        }
         path.write_text(json.dumps(body, indent=1, sort_keys=True) + "\n")
         return
     assert path.exists(), f"no golden file {path}: {_bump_hint(method)}"
@@ -165,6 +196,22 @@ def test_every_builtin_method_is_pinned():
 
     builtin = [n for n in methods.names() if methods.get(n).__module__.startswith("robench.")]
     assert sorted(builtin) == sorted(METHODS)
+
+
+def test_golden_files_record_the_declared_environment():
+    """Every golden file of the current core version was made under the versions that core
+    version stands for (:data:`robench.environment.DECLARED`), which the lock installs."""
+    declared = environment.DECLARED[CORE_VERSION]
+    for path in sorted((GOLDEN / f"core-v{CORE_VERSION}").glob("*.json")):
+        assert json.loads(path.read_text()).get("environment") == declared, path.name
+
+
+def test_an_environment_mismatch_fails_first_in_one_line_naming_both_versions():
+    recorded = {"mujoco": "4.0.1", "numpy": "2.4.6", "gymnasium": "1.4.0"}
+    line = environment_failure(recorded, {**recorded, "mujoco": "4.1.0"})
+    assert line is not None and "\n" not in line
+    assert line.startswith("mujoco 4.1.0 installed, golden files made with 4.0.1")
+    assert environment_failure(recorded, dict(recorded)) is None
 
 
 @pytest.mark.parametrize("rule", ["weighted", "group"])

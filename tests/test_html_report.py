@@ -3,12 +3,15 @@
 The browser renders the page of a tiny suite; the test reads the rendered DOM (every table and
 figure present, every image decoded by the browser itself), Chromium's network log (no request
 from the page: a control page with one external image proves the log would show it) and a
-screenshot (not blank). No browser or driver is downloaded; a missing Chromium fails with how
-to install it (`.ci/run` installs it as root)."""
+screenshot (not blank). No browser or driver is downloaded. Without Chromium on ``PATH`` the
+browser tests skip with one line saying how to enable them, unless ``CI`` is set (``.ci/run``,
+which installs Chromium) or ``ROBENCH_BROWSER_TESTS=1`` asks for them: then a missing browser
+fails."""
 
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -30,16 +33,46 @@ CHROMIUM_FLAGS = [
 ]
 
 
-def _chromium() -> str:
+INSTALL = "`apt-get install -y chromium` (as root; .ci/run does it when it is absent)"
+
+
+def browser_required(environ=os.environ) -> bool:
+    """Whether a missing browser fails the tests rather than skipping them: in CI (``CI`` set
+    to anything but ``0``/``false``) or when ``ROBENCH_BROWSER_TESTS=1`` asks for them."""
+
+    def on(name: str) -> bool:
+        return environ.get(name, "").strip().lower() not in ("", "0", "false", "no")
+
+    return on("CI") or on("ROBENCH_BROWSER_TESTS")
+
+
+def _find_chromium() -> str | None:
     for name in ("chromium", "chromium-browser", "google-chrome"):
         path = shutil.which(name)
         if path:
             return path
-    pytest.fail(
-        "no Chromium to test the HTML report in: install Debian's package, "
-        "`apt-get install -y chromium` (as root; .ci/run does it when it is absent)",
-        pytrace=False,
-    )
+    return None
+
+
+def _chromium() -> str:
+    path = _find_chromium()
+    if path:
+        return path
+    if browser_required():
+        pytest.fail(f"no Chromium to test the HTML report in: {INSTALL}", pytrace=False)
+    pytest.skip(f"no Chromium on PATH: {INSTALL}, or set ROBENCH_BROWSER_TESTS=1 to require it")
+
+
+@pytest.fixture(scope="module")
+def browser() -> str:
+    """The browser, found before the page is built (a skip costs no training)."""
+    return _chromium()
+
+
+def test_a_missing_browser_fails_in_ci_or_when_asked_and_skips_otherwise():
+    assert browser_required({"CI": "true"}) and browser_required({"ROBENCH_BROWSER_TESTS": "1"})
+    assert not browser_required({})
+    assert not browser_required({"CI": "0", "ROBENCH_BROWSER_TESTS": ""})
 
 
 def _browse(page: Path, tmp: Path, *extra: str) -> subprocess.CompletedProcess:
@@ -125,7 +158,7 @@ def test_the_page_is_self_contained(page):
     assert "<strong>" in html and "&lt;" not in html  # the best cells bold, nothing escaped twice
 
 
-def test_a_real_browser_renders_every_table_and_figure(page, tmp_path):
+def test_a_real_browser_renders_every_table_and_figure(browser, page, tmp_path):
     path, html = page
     tables, images = html.count("<table>"), html.count("<img ")
     # 2 test sets × 4 metrics × (table + statistics), 2 × (references + 4 metrics) across
@@ -142,14 +175,14 @@ def test_a_real_browser_renders_every_table_and_figure(page, tmp_path):
     assert _page_requests(tmp_path / "net.json") == []
 
 
-def test_the_network_check_would_see_an_external_request(tmp_path):
+def test_the_network_check_would_see_an_external_request(browser, tmp_path):
     control = tmp_path / "control.html"
     control.write_text('<html><body><img src="http://example.invalid/x.png"></body></html>')
     _browse(control, tmp_path, f"--log-net-log={tmp_path / 'net.json'}", "--dump-dom")
     assert _page_requests(tmp_path / "net.json") == ["http://example.invalid/x.png"]
 
 
-def test_a_screenshot_of_the_page_is_not_blank(page, tmp_path):
+def test_a_screenshot_of_the_page_is_not_blank(browser, page, tmp_path):
     import matplotlib.image
 
     path, _ = page

@@ -96,7 +96,7 @@ class HelpFormatter(click.HelpFormatter):
         self.write("\n")
 
     def write_dl(self, rows, col_max: int = 30, col_spacing: int = 2) -> None:
-        from click.formatting import iter_rows, measure_table, term_len
+        from typer._click.formatting import iter_rows, measure_table, term_len
 
         rows = list(rows)
         widths = measure_table(rows)

@@ -123,6 +123,13 @@ def report_command(
         write_html(report, html, with_paper=paper, figure_paths=figures)
         err_console.print(f"wrote {html} (one page, figures inline; open it in any browser)")
     _note_other_code(report.provenance.get("core_versions", {}))
+    mixed = report.provenance.get("environment_mixed")
+    if mixed:
+        err_console.print(
+            f"[yellow]warning:[/] {mixed} (docs/reproducibility.md)",
+            highlight=False,
+            soft_wrap=True,
+        )
 
 
 def _note_other_code(cores: dict[str, int]) -> None:

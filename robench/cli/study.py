@@ -371,6 +371,11 @@ def run_command(
         filters = parse_only(_joined(only)) if only else None
     except SuiteError as exc:
         _fail(str(exc))
+    from robench.study.runner import environment_note
+
+    note = environment_note(s, results)
+    if note:
+        err_console.print(f"[yellow]warning:[/] {note}", highlight=False, soft_wrap=True)
     if dry_run:
         _print_trials(s.only(filters) if filters else s, results)
         return

@@ -94,6 +94,11 @@ def provenance_text(report: Report) -> str | None:
         text += f", at git commit {next(iter(commits))[:12]}"
     elif commits:
         text += f", at {len(commits)} git commits (e.g. {next(iter(commits))[:12]})"
+    envs = {e: n for e, n in prov.get("environments", {}).items() if e != "unrecorded"}
+    if len(envs) == 1:
+        text += f", under {next(iter(envs))}"
+    elif envs:
+        text += f", under {len(envs)} sets of simulator versions: {_counted(envs, done)}"
     if prov.get("plugins"):
         text += "; with plugins " + ", ".join(
             n if c == done else f"{n} in {c} of {done}" for n, c in prov["plugins"].items()

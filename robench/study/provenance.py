@@ -14,14 +14,20 @@ def trial_provenance(planned: pd.DataFrame) -> dict[str, Any]:
     were never mapped), ``source_hashes``, ``robench`` (package versions) and ``git_commits``
     (each ``{value: trials}``, most trials first; ``unrecorded`` where a trial lacks it),
     ``plugins`` (each plugin and the first 12 digits of its sha256: trials) and
-    ``first``/``last`` (the earliest and latest finishing dates, ISO 8601)."""
+    ``first``/``last`` (the earliest and latest finishing dates, ISO 8601), ``environments``
+    (the simulator, numpy and Gymnasium versions, ``"mujoco 4.0.1, numpy 2.4.6, gymnasium
+    1.4.0"``: trials; ``unrecorded`` for a record without them) and ``environment_mixed`` (one
+    line when the trials ran under more than one such set, else None)."""
     from collections import Counter
 
+    from robench import environment
     from robench.record import TrialRecord
 
     done = planned[planned["status"] == "done"]
     cores, sources, packages, commits, dates = Counter(), Counter(), Counter(), Counter(), []
     plugins: Counter = Counter()
+    envs: Counter = Counter()
+    provenances = []
     for path in done["path"]:
         record = TrialRecord.read_or_none(path)
         versions = None if record is None else record.versions
@@ -30,6 +36,10 @@ def trial_provenance(planned: pd.DataFrame) -> dict[str, Any]:
         cores["unknown" if versions is None else f"v{versions.core}"] += 1
         sources[str((record and record.source_hash) or "unrecorded")] += 1
         packages[str(packages_seen.get("robench") or "unrecorded")] += 1
+        provenances.append(prov)
+        numeric = [(n, packages_seen.get(n)) for n in environment.NUMERIC_PACKAGES]
+        numeric = [f"{n} {v}" for n, v in numeric if isinstance(v, str)]
+        envs[", ".join(numeric) or "unrecorded"] += 1
         commits[str(prov.get("git_commit") or "unrecorded")] += 1
         if isinstance(prov.get("date"), str):
             dates.append(prov["date"])
@@ -44,6 +54,8 @@ def trial_provenance(planned: pd.DataFrame) -> dict[str, Any]:
         "robench": dict(packages.most_common()),
         "git_commits": dict(commits.most_common()),
         "plugins": dict(plugins.most_common()),
+        "environments": dict(envs.most_common()),
+        "environment_mixed": environment.mixed_line(provenances),
         "first": min(dates) if dates else None,
         "last": max(dates) if dates else None,
     }

@@ -7,7 +7,9 @@ records the whole plan. Trials whose folder is incomplete or corrupt are trained
 counted. A done trial is *stale* when the declared versions it ran under
 (:mod:`robench.versions`, read through :class:`~robench.record.TrialRecord`) are not the ones
 its spec runs under now, or are unknown; stale trials are kept, warned about, and retrained with
-``rerun_stale``. Source bytes never make a trial stale.
+``rerun_stale``. Source bytes never make a trial stale, and neither do the simulator, numpy or
+Gymnasium versions a trial recorded: a trial made under other ones stays done, with one line
+that says so (:func:`environment_note`, docs/reproducibility.md).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from robench.study.store import StoreError, TrialStore, plan_fingerprint, read_m
 from robench.study.suite import Suite
 from robench.words import plural
 
-__all__ = ["RunSummary", "StoreError", "run_suite"]
+__all__ = ["RunSummary", "StoreError", "environment_note", "run_suite"]
 
 
 @dataclass
@@ -70,6 +72,22 @@ def _stale(store: TrialStore, trials: list[tuple[str, Any]]) -> set[str]:
         if record is None or record.versions is None or record.versions != spec.versions():
             stale.add(tid)
     return stale
+
+
+def environment_note(suite: Suite, results: str | Path) -> str | None:
+    """One line when the suite's finished trials in the store recorded another simulator, numpy
+    or Gymnasium version than the installed one (:func:`robench.environment.mismatch_line`):
+    they stay done, and the line says what that means. None when all agree."""
+    from robench import environment
+    from robench.record import TrialRecord
+
+    store = TrialStore(results, suite.name)
+    done = store.done_ids()
+    if not done:
+        return None
+    ids = {t.trial_id() for t in suite.trials} & done
+    records = (TrialRecord.read_or_none(store.path(tid)) for tid in sorted(ids))
+    return environment.mismatch_line(r.provenance for r in records if r is not None)
 
 
 def _checkpoints(store: TrialStore, ids: list[str], code: str, summary: RunSummary) -> dict:

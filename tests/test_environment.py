@@ -1,0 +1,111 @@
+"""The numeric environment in the record: the one-line notes of ``robench run`` and
+``robench report`` when a store's trials were made under another simulator, numpy or
+Gymnasium (robench/environment.py), by hand on crafted provenances and on the committed store."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from robench import environment
+
+ROOT = Path(__file__).resolve().parent.parent
+LOCKED = {"mujoco": "4.0.1", "numpy": "2.4.6", "gymnasium": "1.4.0"}
+
+
+def _prov(**versions) -> dict:
+    return {"versions": {"robench": "0.1.0", **LOCKED, **versions}}
+
+
+def test_differences_name_each_package_that_moved_and_skip_unrecorded_ones():
+    now = {**LOCKED, "mujoco": "4.1.0"}
+    assert environment.differences(LOCKED, now) == {"mujoco": ("4.0.1", "4.1.0")}
+    assert environment.differences({"numpy": "2.4.6"}, now) == {}  # no mujoco recorded
+    assert environment.differences(LOCKED, dict(LOCKED)) == {}
+
+
+def test_the_mismatch_line_counts_the_trials_and_says_what_it_means():
+    now = {**LOCKED, "mujoco": "4.1.0"}
+    provs = [_prov(), _prov(), _prov(mujoco="4.1.0"), {"versions": {"robench": "0.1.0"}}]
+    line = environment.mismatch_line(provs, now)
+    assert line is not None and "\n" not in line
+    assert line.startswith("2 of 3 finished trials ran under mujoco 4.0.1 (installed 4.1.0)")
+    assert "stay done" in line and "round-off" in line and "bit-identical" in line
+    assert "requirements/lock.txt" in line
+    assert environment.mismatch_line([_prov()], dict(LOCKED)) is None
+    assert environment.mismatch_line([], now) is None
+
+
+def test_the_mixed_line_names_each_set_with_its_count():
+    provs = [_prov(), _prov(), _prov(mujoco="4.1.0")]
+    line = environment.mixed_line(provs)
+    assert line == (
+        "the trials pooled here ran under 2 sets of simulator/numpy/gymnasium versions "
+        "(mujoco 4.0.1, numpy 2.4.6, gymnasium 1.4.0: 2; mujoco 4.1.0, numpy 2.4.6, "
+        "gymnasium 1.4.0: 1); their numbers may differ in round-off"
+    )
+    assert environment.mixed_line([_prov(), _prov()]) is None
+
+
+def test_the_reference_stores_were_made_under_the_declared_environment():
+    """Every finished trial of the second edition's stores recorded the versions core v0
+    stands for (the ones the lock installs)."""
+    from robench.record import TrialRecord
+    from robench.versions import CORE_VERSION
+
+    for store in ("reduced-2", "reduced-budget"):
+        paths = sorted((ROOT / "results" / "reference" / store).glob("*/trial.json"))
+        assert paths
+        for p in paths:
+            record = TrialRecord.read(p.parent)
+            versions = record.provenance["versions"]
+            recorded = {n: versions[n] for n in environment.NUMERIC_PACKAGES}
+            assert recorded == environment.DECLARED[CORE_VERSION], p
+
+
+def _store_copy(tmp_path: Path) -> Path:
+    """The committed budget-arm store, copied (its suite file reads it as reduced-budget)."""
+    results = tmp_path / "results"
+    shutil.copytree(ROOT / "results" / "reference" / "reduced-budget", results / "reduced-budget")
+    return results
+
+
+def test_run_dry_run_under_another_simulator_says_so_in_one_line(tmp_path, monkeypatch):
+    from robench.cli import app
+
+    results = _store_copy(tmp_path)
+    monkeypatch.setattr(environment, "installed", lambda: {**LOCKED, "mujoco": "4.1.0"})
+    monkeypatch.setenv("COLUMNS", "200")
+    done = CliRunner().invoke(
+        app, ["run", str(ROOT / "suites" / "reduced-budget.yaml"), "--results", str(results),
+              "--dry-run"],
+    )  # fmt: skip
+    assert done.exit_code == 0, done.output
+    lines = [line for line in done.output.splitlines() if "mujoco 4.0.1 (installed 4.1.0)" in line]
+    assert len(lines) == 1 and lines[0].startswith("warning: 10 of 10 finished trials"), done.output
+    monkeypatch.setattr(environment, "installed", lambda: dict(LOCKED))
+    again = CliRunner().invoke(
+        app, ["run", str(ROOT / "suites" / "reduced-budget.yaml"), "--results", str(results),
+              "--dry-run"],
+    )  # fmt: skip
+    assert "installed" not in again.output
+
+
+def test_report_says_when_a_store_mixes_simulator_versions(tmp_path):
+    import json
+
+    from robench.cli import app
+
+    results = _store_copy(tmp_path)
+    first = sorted((results / "reduced-budget").glob("*/trial.json"))[0]
+    info = json.loads(first.read_text())
+    info["provenance"]["versions"]["mujoco"] = "4.1.0"
+    first.write_text(json.dumps(info, indent=2, sort_keys=True) + "\n")
+    done = CliRunner().invoke(
+        app, ["report", "--results", str(results), "--suite", "reduced-budget", "--format", "md"]
+    )
+    assert done.exit_code == 0, done.output
+    assert "2 sets of simulator/numpy/gymnasium versions" in done.output
+    assert "mujoco 4.0.1, numpy 2.4.6, gymnasium 1.4.0: 9; mujoco 4.1.0" in done.output
