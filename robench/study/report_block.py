@@ -21,6 +21,8 @@ from robench.registry import did_you_mean
 __all__ = [
     "BASELINE",
     "DEFAULT_REFERENCES",
+    "KINDS",
+    "MOST",
     "RANDOM",
     "REFERENCE_KEYS",
     "Claim",
@@ -52,46 +54,116 @@ class ReportError(ValueError):
         self.code = code
 
 
+KINDS = ("better", "not worse", "k effect")
+PER_TASK = ("", "each", "most", "count")
+MOST = 0.5
+"""``per_task: most`` holds when the per-task part holds on more than this share of the tasks
+(more than half), declared before any trial of a study runs."""
+
+
 @dataclass(frozen=True)
 class Claim:
-    """One claim of a paper, as a comparison across tasks.
+    """One claim of a paper, as its paper states it, tested across tasks (and per task).
 
     Attributes:
-        name: How the claim reads ("UOR-RL is best on E_1 (Table 2)").
+        name: How the claim reads in a table ("DB-UOR is best on E_1 (Table 2)").
         metric: The table metric it is about: ``E0``, ``E1``, ``E21`` (any ``E<k>`` the report
-            has) or ``worst10``.
+            has) or ``worst10``; ``""`` for ``kind: k effect`` (the ART of the test returns).
         methods: The methods that make the claim; each is assessed on its own.
-        against: The comparators; each method is compared with the strongest of them (the
-            highest IQM on the test set and metric).
-        kind: ``better`` (the methods beat the comparators) or ``not worse`` (they are within
-            ``margin`` of them: "competitive").
+        against: The comparators (none for ``k effect``).
+        kind: ``better`` (the methods beat the comparator), ``not worse`` (within ``margin``
+            of it: "close to", "no worse", "comparable") or ``k effect`` (on ``task``, for
+            each consecutive pair of ``ks``, the normalised ART difference falls with the
+            group index: its least-squares slope over the ``groups`` is below 0).
         margin: For ``not worse``: how far below the comparator, in normalised score (1 = the
-            high reference's gain over the low one), still counts as competitive.
+            high reference's gain over the low one), still counts as no worse.
         test_sets: The test sets it is assessed on (all of the report's when empty).
+        quote: The paper's sentence, word for word.
+        source: Where the sentence stands ("uor-rl.tex, the paragraph on Table 4").
+        comparator: ``strongest`` (the default with several comparators): the comparator that
+            ``select`` picks; or one of ``against``, fixed in advance.
+        select: How ``strongest`` is picked: ``validation`` (the highest IQM across tasks of
+            the held-out curve's last point on the claim's metric, data no claim is judged
+            on; the test sets when a trial has no curve) or ``test`` (the highest IQM on the
+            test set the claim is judged on, which favours the comparator).
+        fixed: With ``comparator: strongest``, a comparator whose verdict is shown beside (so
+            that a reader sees what the choice changed).
+        per_task: The per-environment part: ``each`` (the paper says "in each environment":
+            it holds on every task), ``most`` (on more than :data:`MOST` of the tasks),
+            ``count`` (the counts only, no per-task verdict) or ``""`` (none).
+        task: For ``k effect``: the task (the paper: Half Cheetah).
+        ks: For ``k effect``: the preference degrees, in order (the paper: 0, 1, 5, 21).
+        groups: For ``k effect``: the equal-size groups of sorted test returns (10).
     """
 
     name: str
-    metric: str
-    methods: tuple[str, ...]
-    against: tuple[str, ...]
-    kind: Literal["better", "not worse"] = "better"
+    metric: str = ""
+    methods: tuple[str, ...] = ()
+    against: tuple[str, ...] = ()
+    kind: Literal["better", "not worse", "k effect"] = "better"
     margin: float = 0.0
     test_sets: tuple[str, ...] = ()
+    quote: str = ""
+    source: str = ""
+    comparator: str = "strongest"
+    select: Literal["validation", "test"] = "validation"
+    fixed: str | None = None
+    per_task: Literal["", "each", "most", "count"] = ""
+    task: str | None = None
+    ks: tuple[float, ...] = ()
+    groups: int = 10
 
     def __post_init__(self) -> None:
+        where = f"claim {self.name!r}"
+        if self.kind not in KINDS:
+            raise ValueError(f"{where}: kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        if not self.methods:
+            raise ValueError(f"{where}: give at least one method")
+        if self.kind == "k effect":
+            self._check_k_effect(where)
+            return
         if not _METRIC.fullmatch(self.metric):
             raise ValueError(
-                f"claim {self.name!r}: metric must be E<k> (E0, E1, E21, …) or worst10, got "
-                f"{self.metric!r}"
+                f"{where}: metric must be E<k> (E0, E1, E21, …) or worst10, got {self.metric!r}"
             )
-        if self.kind not in ("better", "not worse"):
-            raise ValueError(f"claim {self.name!r}: kind must be 'better' or 'not worse'")
         if self.margin < 0:
-            raise ValueError(f"claim {self.name!r}: margin must be >= 0, got {self.margin}")
-        if not self.methods or not self.against:
-            raise ValueError(f"claim {self.name!r}: give at least one method and one comparator")
+            raise ValueError(f"{where}: margin must be >= 0, got {self.margin}")
+        if not self.against:
+            raise ValueError(f"{where}: give at least one comparator (against)")
         if set(self.methods) & set(self.against):
-            raise ValueError(f"claim {self.name!r}: a method cannot be its own comparator")
+            raise ValueError(f"{where}: a method cannot be its own comparator")
+        if self.comparator != "strongest" and self.comparator not in self.against:
+            raise ValueError(
+                f"{where}: comparator must be 'strongest' or one of against "
+                f"({', '.join(self.against)}), got {self.comparator!r}"
+            )
+        if self.select not in ("validation", "test"):
+            raise ValueError(f"{where}: select must be 'validation' or 'test', got {self.select!r}")
+        if self.fixed is not None:
+            if self.comparator != "strongest":
+                raise ValueError(f"{where}: fixed goes with comparator: strongest")
+            if self.fixed not in self.against:
+                raise ValueError(f"{where}: fixed must be one of against, got {self.fixed!r}")
+        if self.per_task not in PER_TASK:
+            raise ValueError(
+                f"{where}: per_task must be each, most or count, got {self.per_task!r}"
+            )
+
+    def _check_k_effect(self, where: str) -> None:
+        if self.metric or self.against or self.margin:
+            raise ValueError(f"{where}: a k effect takes no metric, against or margin")
+        if not self.task:
+            raise ValueError(f"{where}: a k effect needs the task it is measured on (task)")
+        if len(self.ks) < 2 or list(self.ks) != sorted(set(self.ks)):
+            raise ValueError(f"{where}: ks must be two or more increasing k, got {list(self.ks)}")
+        if not self.groups >= 2:
+            raise ValueError(f"{where}: groups must be >= 2, got {self.groups}")
+
+    @property
+    def rivals(self) -> tuple[str, ...]:
+        """The comparators it is assessed against: the fixed one, or all of ``against`` (the
+        strongest is picked among them)."""
+        return self.against if self.comparator == "strongest" else (self.comparator,)
 
 
 @dataclass(frozen=True)
@@ -133,7 +205,24 @@ class References:
 
 
 _METRIC = re.compile(r"E\d+(\.\d+)?|worst10")
-CLAIM_KEYS = ("name", "metric", "methods", "against", "kind", "margin", "test_sets")
+CLAIM_KEYS = (
+    "name",
+    "metric",
+    "methods",
+    "against",
+    "kind",
+    "margin",
+    "test_sets",
+    "quote",
+    "source",
+    "comparator",
+    "select",
+    "fixed",
+    "per_task",
+    "task",
+    "ks",
+    "groups",
+)
 
 
 def parse_claims(data: Any, where: str = "report.claims") -> tuple[Claim, ...]:
@@ -160,7 +249,10 @@ def parse_claims(data: Any, where: str = "report.claims") -> tuple[Claim, ...]:
     for i, entry in enumerate(data):
         w = f"{where}[{i}]"
         entry = _keys(entry, CLAIM_KEYS, w)
-        missing = [k for k in ("name", "metric", "methods", "against") if k not in entry]
+        required = ("name", "methods", "task", "ks")
+        if entry.get("kind") != "k effect":
+            required = ("name", "metric", "methods", "against")
+        missing = [k for k in required if k not in entry]
         if missing:
             raise ReportError(f"{w}: give {', '.join(missing)}", code=2)
         values = dict(entry)
@@ -170,14 +262,33 @@ def parse_claims(data: Any, where: str = "report.claims") -> tuple[Claim, ...]:
             if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
                 raise ReportError(f"{w}.{key}: must be a list of names, got {short(v)}", code=2)
             values[key] = tuple(v)
+        for key in ("name", "metric", "quote", "source", "comparator", "task", "fixed"):
+            v = values.get(key)
+            if v is not None and not isinstance(v, str):
+                raise ReportError(f"{w}.{key}: must be text, got {short(v)}", code=2)
+        ks = values.get("ks", [])
+        if not isinstance(ks, list) or not all(_is_number(k) and k >= 0 for k in ks):
+            raise ReportError(f"{w}.ks: must be a list of numbers >= 0, got {short(ks)}", code=2)
+        values["ks"] = tuple(float(k) for k in ks)
+        groups = values.get("groups", 10)
+        if not _is_number(groups) or groups != int(groups):
+            raise ReportError(f"{w}.groups: must be a whole number, got {short(groups)}", code=2)
+        values["groups"] = int(groups)
+        margin = values.get("margin", 0.0)
+        if not _is_number(margin):
+            raise ReportError(f"{w}.margin: must be a number, got {short(margin)}", code=2)
+        values["margin"] = float(margin)
+        values["metric"] = values.get("metric") or ""
+        values["per_task"] = values.get("per_task") or ""
         try:
-            values["margin"] = float(values.get("margin", 0.0))
-            out.append(
-                Claim(**{**values, "name": str(values["name"]), "metric": str(values["metric"])})
-            )
+            out.append(Claim(**values))
         except (TypeError, ValueError) as exc:
             raise ReportError(f"{w}: {exc}", code=2) from None
     return tuple(out)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _reference_value(value: Any, where: str) -> RefValue:

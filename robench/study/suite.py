@@ -134,6 +134,9 @@ class PPOSection(_Strict):
 class Override(_Strict):
     method: str | list[str] | None = None
     task: str | list[str] | None = None
+    k: Any = None
+    """The preference degrees of the matching UOR methods on the matching tasks, in place of
+    ``methods.<name>.k`` (``k: [0, 1, 5, 21]`` on one task only)."""
     config: dict[str, Any] = Field(default_factory=dict)
     ppo: dict[str, Any] = Field(default_factory=dict)
     budget: BudgetSection | None = None
@@ -441,19 +444,15 @@ def build_suite(
                 raise SuiteError(
                     f"methods.{name}.k: {name} has no preference degree (only UOR methods take k)"
                 )
-            if base.uses_k:
-                ks = [base.config.k] if ks is None else ks
-                ks = ks if isinstance(ks, list) else [ks]
-                if not ks or not all(
-                    isinstance(k, (int, float)) and not isinstance(k, bool) for k in ks
-                ):
-                    raise SuiteError(
-                        f"methods.{name}.k: must be a number or a list of numbers, got {short(ks)}"
-                    )
-                if len(set(ks)) != len(ks):
-                    raise SuiteError(f"methods.{name}.k: repeats a value: {short(ks)}")
-            else:
-                ks = [None]
+            ks = _ks(name, base, ks, f"methods.{name}.k")
+            for i, ov in enumerate(model.overrides):
+                if ov.k is not None and _matches(ov.method, name) and _matches(ov.task, task):
+                    if not base.uses_k:
+                        raise SuiteError(
+                            f"overrides[{i}].k: {name} has no preference degree (only UOR "
+                            "methods take k); name the UOR methods in the override's method"
+                        )
+                    ks = _ks(name, base, ov.k, f"overrides[{i}].k")
             ppo = dict(per_task.get(task, defaults))
             method_values = dict(config)
             budget = suite_budget
@@ -461,8 +460,8 @@ def build_suite(
                 if _matches(ov.method, name) and _matches(ov.task, task):
                     if "k" in ov.config:
                         raise SuiteError(
-                            f"overrides[{i}].config.k: set k under methods.{name}, not in an "
-                            "override"
+                            f"overrides[{i}].config.k: set k under methods.{name}, or as the "
+                            "override's own k (beside method and task), not in its config"
                         )
                     method_values.update(ov.config)
                     # an override's mistake is named where it is written
@@ -496,6 +495,19 @@ def build_suite(
     return Suite(model.name, path, model, trials, references, infos, unchecked)
 
 
+def _ks(name: str, base, ks: Any, where: str) -> list:
+    """The k values of one method as a list (``[None]`` for a method without k), checked."""
+    if not base.uses_k:
+        return [None]
+    ks = [base.config.k] if ks is None else ks
+    ks = ks if isinstance(ks, list) else [ks]
+    if not ks or not all(isinstance(k, (int, float)) and not isinstance(k, bool) for k in ks):
+        raise SuiteError(f"{where}: must be a number or a list of numbers, got {short(ks)}")
+    if len(set(ks)) != len(ks):
+        raise SuiteError(f"{where}: repeats a value: {short(ks)}")
+    return ks
+
+
 def _report_references(model: SuiteModel) -> References:
     """The ``report:`` block, checked against the suite's tasks and methods. It only tells
     ``robench report`` how to normalise, so it enters no trial spec (no trial id changes)."""
@@ -519,11 +531,18 @@ def _report_references(model: SuiteModel) -> References:
                 f"{did_you_mean(value, [RANDOM, *model.methods])}"
             )
     for i, claim in enumerate(refs.claims):
-        for key in ("methods", "against"):
-            for name in getattr(claim, key):
-                if name not in model.methods:
-                    raise SuiteError(
-                        f"report.claims[{i}].{key}: {name!r} is not one of the suite's methods"
-                        f"{did_you_mean(name, list(model.methods))}"
-                    )
+        named = [(key, name) for key in ("methods", "against") for name in getattr(claim, key)]
+        named += [("fixed", claim.fixed)] if claim.fixed else []
+        named += [("comparator", claim.comparator)] if claim.comparator != "strongest" else []
+        for key, name in named:
+            if name not in model.methods:
+                raise SuiteError(
+                    f"report.claims[{i}].{key}: {name!r} is not one of the suite's methods"
+                    f"{did_you_mean(name, list(model.methods))}"
+                )
+        if claim.task is not None and claim.task not in model.tasks:
+            raise SuiteError(
+                f"report.claims[{i}].task: {claim.task!r} is not one of the suite's tasks"
+                f"{did_you_mean(claim.task, list(model.tasks))}"
+            )
     return refs
