@@ -203,6 +203,12 @@ def _iqm_batched(tasks: list[np.ndarray]) -> np.ndarray:
     return (kept * v).sum(axis=-1) / kept.sum(axis=-1)
 
 
+def iqm_batched(tasks: list[np.ndarray]) -> np.ndarray:
+    """:func:`aggregate_iqm` per replicate: per-task ``(B, n_t)`` runs (tasks in sorted order)
+    → ``(B,)``."""
+    return _iqm_batched(tasks)
+
+
 def _mean_batched(tasks: list[np.ndarray]) -> np.ndarray:
     return np.mean([a.mean(axis=1) for a in tasks], axis=0)
 

@@ -77,13 +77,13 @@ def test_not_worse_within_the_margin_is_supported():
         (("better", 0.2, 0.01, 0.4, 0.51, 0.9), "supported"),
         (("better", 0.2, 0.01, 0.4, 0.5, 0.9), "inconclusive"),  # P's CI reaches 0.5
         (("better", 0.2, 0.0, 0.4, 0.6, 0.9), "inconclusive"),  # the difference's reaches 0
-        (("better", -0.2, -0.4, 0.1, 0.1, 0.6), "not supported at this budget"),
-        (("better", 0.0, -0.1, 0.1, 0.3, 0.7), "not supported at this budget"),
+        (("better", -0.2, -0.4, 0.1, 0.1, 0.6), "not supported"),
+        (("better", 0.0, -0.1, 0.1, 0.3, 0.7), "not supported"),
         (("better", -0.2, -0.4, -0.01, 0.1, 0.49), "contradicted"),
-        (("better", -0.2, -0.4, -0.01, 0.1, 0.5), "not supported at this budget"),
+        (("better", -0.2, -0.4, -0.01, 0.1, 0.5), "not supported"),
         (("not worse", -0.05, -0.09, 0.0, 0.3, 0.6, 0.1), "supported"),
         (("not worse", -0.05, -0.2, 0.0, 0.3, 0.6, 0.1), "inconclusive"),
-        (("not worse", -0.15, -0.2, 0.0, 0.3, 0.6, 0.1), "not supported at this budget"),
+        (("not worse", -0.15, -0.2, 0.0, 0.3, 0.6, 0.1), "not supported"),
         (("not worse", -0.3, -0.4, -0.11, 0.0, 0.2, 0.1), "contradicted"),
     ],
 )

@@ -16,6 +16,7 @@ from __future__ import annotations
 import ast
 import os
 import re
+import shutil
 import subprocess
 import sys
 from importlib.metadata import packages_distributions
@@ -141,6 +142,7 @@ def bare_venv(tmp_path_factory) -> Path:
     """A fresh venv with a wheel of robench and its declared dependencies only (no extras)."""
     tmp = tmp_path_factory.mktemp("bare")
     wheels = tmp / "wheels"
+    shutil.rmtree(ROOT / "build", ignore_errors=True)  # setuptools keeps removed modules there
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
          "-w", str(wheels), str(ROOT)],

@@ -491,15 +491,15 @@ def test_the_suites_claims_are_tested_by_the_report(tmp_path):
     (row,) = r.claims.itertuples()
     assert (row.method, row.comparator, row.n_tasks) == ("db-uor", "epopt", 1)
     assert row.diff == pytest.approx(0.0) and row.p_improve == pytest.approx(0.5)
-    assert row.verdict == "not supported at this budget"
+    assert row.verdict == "not supported"
     assert "## Claims" in render_markdown(r)
     result = CliRunner().invoke(app, ["report", "--results", str(store)], env={"COLUMNS": "80"})
     assert result.exit_code == 0, result.output
-    assert "Claims" in result.output and "not supported at this budget" in result.output
+    assert "Claims" in result.output and "not supported" in result.output
     from robench.report.html import render_html
 
     page = render_html(r, figure_paths=[])
-    assert 'id="claims"' in page and "not supported at this budget" in page
+    assert 'id="claims"' in page and "not supported" in page
 
 
 @pytest.mark.parametrize(

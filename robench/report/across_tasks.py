@@ -94,9 +94,12 @@ def add_aggregates(
     report.aggregate, report.references, report.normalised = agg, refs_frame, normalised
     notes += left_out
     if refs.claims and not normalised.empty:
-        from robench.report.claims import assess_claims
+        from robench.report.claims import assess_claims, claims_coverage
 
-        report.claims = assess_claims(report, refs.claims, reps=reps, seed=seed)
+        claims = assess_claims(report, refs.claims, references=refs, reps=reps, seed=seed)
+        claims.attrs["quotes"] = {c.name: (c.quote, c.source) for c in refs.claims if c.quote}
+        claims.attrs["coverage"] = claims_coverage(report, refs.claims, seed=seed)
+        report.claims = claims
 
 
 def _metric_of(returns: np.ndarray, metric: str, specs) -> float:

@@ -1,28 +1,38 @@
-"""Claims tested against a study: each a comparison of methods on one metric across tasks, with
-a verdict worded no stronger than its confidence intervals allow.
+"""Claims tested against a study, as their paper states them, with verdicts worded no stronger
+than the intervals and a multiplicity correction allow.
 
-A :class:`Claim` says that some methods beat (``kind="better"``) or match (``kind="not worse"``)
-a set of comparators on a metric of the report's tables (``E0``, ``E1``, ``E21``, ``worst10``,
-UOR methods with their trials at the metric's k, as in the tables). :func:`assess_claims`
-measures it on the normalised scores of the statistics across tasks, for each claimant method
-against the *strongest* comparator on that test set and metric (the highest IQM):
+A :class:`Claim` (declared in a suite's ``report.claims``) says that some methods beat
+(``better``) or match (``not worse``) comparators on a metric of the report's tables (``E0``,
+``E1``, ``E21``, ``worst10``; UOR methods with their trials at the metric's k), or that a larger
+k attends to the poorer trajectories (``k effect``, the paper's Figures 5-6). For each claim,
+test set and claimant method, :func:`assess_claims` gives:
 
-- the difference of the two IQMs, with its 95% stratified-bootstrap interval (each method's
-  runs resampled within each task, independently of the other's);
-- the probability that a run of the method beats a run of the comparator (averaged over tasks)
-  with its interval.
+- **Across tasks**: the IQM difference of normalised scores against the comparator, with its
+  95% stratified-bootstrap interval in which the normalising reference's runs (DR-G's) are
+  resampled too (:func:`robench.inference.renormalised_replicates`), and P(better) with its
+  interval. The comparator is the claim's fixed one, or the *strongest* of its comparators
+  picked by the claim's rule (``select: validation``: the highest IQM of the held-out curve's
+  last point, data no claim is judged on; ``test``: the highest IQM on the same test scores,
+  which favours the comparator). With ``fixed``, the verdict against that comparator stands in
+  a row of its own beside it.
+- **The verdict** (:func:`verdict`), unadjusted, and **after Holm's correction** over the whole
+  family of comparisons (every row), from one-sided bootstrap p-values of the difference at
+  0.025 each way.
+- **Per task** (``per_task``): the difference of mean normalised scores on each task against
+  each comparator, with its interval, and the counts; ``each`` holds when the claim holds on
+  every task, ``most`` on more than half of them (:data:`robench.study.report_block.MOST`).
+- **k effect**: per method and consecutive pair of ks, the least-squares slope over the sorted
+  groups of the normalised ART difference (:func:`robench.inference.art_slope`), with a
+  bootstrap over seeds; below 0 supports the claim.
 
-The verdict (:func:`verdict`) is read off these intervals:
-
-- ``better``: *supported* when both intervals lie above no effect (difference > 0 and
-  P(improvement) > 0.5); *contradicted* when both lie below it; otherwise *inconclusive* when
-  the point estimate favours the claim and *not supported at this budget* when it does not.
-- ``not worse`` (non-inferiority within ``margin`` of normalised score): *supported* when the
-  difference's interval lies above ``-margin``; *contradicted* when it lies below ``-margin``;
-  otherwise *inconclusive* or *not supported at this budget* as above.
-
-Choosing the strongest comparator on the same data favours the comparator a little; the table
-names it. Nothing here knows a method by name: the claims come from the caller.
+The verdict rule (:func:`verdict`): ``better``: *supported* when both intervals lie above no
+effect (difference > 0 and P(better) > 0.5), *contradicted* when both lie below; otherwise
+*inconclusive* when the point estimate favours the claim and *not supported* when it does not.
+``not worse`` (within ``margin`` of normalised score): *supported* when the difference's
+interval lies above ``-margin``, *contradicted* when below; otherwise as above. The intervals are
+nominal: at a few seeds a percentile bootstrap covers less than 95%, and
+:func:`claims_coverage` measures by how much on the store's own scores. Nothing here knows a
+method by name: the claims come from the caller.
 """
 
 from __future__ import annotations
@@ -32,31 +42,39 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from robench import aggregate
+from robench import aggregate, inference
 from robench.report.names import method_label
 from robench.report.tables import Report
-from robench.study.report_block import Claim
+from robench.study.report_block import MOST, Claim, References
 
 __all__ = [
     "CLAIMS_EXPLANATION",
     "CLAIM_COLUMNS",
+    "PER_TASK_COLUMNS",
     "VERDICTS",
     "Claim",
     "assess_claims",
+    "claim_tables",
+    "claims_coverage",
     "claims_markdown",
     "claims_rows",
+    "coverage_sentence",
+    "holm_verdict",
+    "per_task_rows",
     "plot_claims",
     "verdict",
 ]
 
-VERDICTS = ("supported", "contradicted", "inconclusive", "not supported at this budget")
+VERDICTS = ("supported", "contradicted", "inconclusive", "not supported")
 
 CLAIM_COLUMNS = (
     "claim",
+    "kind",
     "test_set",
     "metric",
     "method",
     "comparator",
+    "role",
     "diff",
     "diff_lo",
     "diff_hi",
@@ -64,6 +82,37 @@ CLAIM_COLUMNS = (
     "p_lo",
     "p_hi",
     "n_tasks",
+    "p_for",
+    "p_against",
+    "p_for_holm",
+    "p_against_holm",
+    "verdict",
+    "verdict_holm",
+    "tasks_holding",
+    "tasks_needed",
+    "per_task_verdict",
+    "per_task_counts",
+)
+"""``role``: ``strongest (validation)`` / ``strongest (test)`` (the comparator the rule picked),
+``fixed`` (the fixed comparator beside it), ``declared`` (the claim's one comparator), or the
+pair of ks of a k effect (``k 0 → 1``; then ``diff`` is the ART slope). ``p_for``/``p_against``:
+one-sided bootstrap p-values that the difference lies above / below the threshold (0, or
+``-margin``); ``*_holm`` after Holm over every row. ``tasks_holding``: tasks where the claim's
+per-task part holds (its interval, against every comparator), of ``n_tasks``;
+``tasks_needed``: how many ``each``/``most`` needs; ``per_task_counts``: per comparator, the
+tasks whose point favours the claim."""
+
+PER_TASK_COLUMNS = (
+    "claim",
+    "test_set",
+    "method",
+    "task",
+    "comparator",
+    "diff",
+    "diff_lo",
+    "diff_hi",
+    "n_x",
+    "n_y",
     "verdict",
 )
 
@@ -77,22 +126,128 @@ def verdict(
     p_hi: float,
     margin: float = 0.0,
 ) -> str:
-    """The verdict of one comparison (see the module's docstring for the rule)."""
+    """The verdict of one comparison (see the module's docstring for the rule). A NaN P(better)
+    interval (a per-task or slope comparison) leaves the difference's interval to decide."""
     if not np.isfinite([diff, diff_lo, diff_hi]).all():
         return "inconclusive"
+    no_p = not np.isfinite([p_lo, p_hi]).all()
     if kind == "better":
-        if diff_lo > 0 and p_lo > 0.5:
+        if diff_lo > 0 and (no_p or p_lo > 0.5):
             return "supported"
-        if diff_hi < 0 and p_hi < 0.5:
+        if diff_hi < 0 and (no_p or p_hi < 0.5):
             return "contradicted"
-        return "inconclusive" if diff > 0 else "not supported at this budget"
+        return "inconclusive" if diff > 0 else "not supported"
     if kind == "not worse":
         if diff_lo > -margin:
             return "supported"
         if diff_hi < -margin:
             return "contradicted"
-        return "inconclusive" if diff > -margin else "not supported at this budget"
+        return "inconclusive" if diff > -margin else "not supported"
     raise ValueError(f"kind must be 'better' or 'not worse', got {kind!r}")
+
+
+def holm_verdict(unadjusted: str, p_for_holm: float, p_against_holm: float) -> str:
+    """The verdict after Holm: a supported or contradicted verdict survives when its adjusted
+    p-value stays below the one-sided level; withdrawn, it becomes inconclusive (the point
+    favoured the claim) or not supported (it did not)."""
+    if unadjusted == "supported":
+        return "supported" if p_for_holm < inference.ALPHA else "inconclusive"
+    if unadjusted == "contradicted":
+        return "contradicted" if p_against_holm < inference.ALPHA else "not supported"
+    return unadjusted
+
+
+# ---------------------------------------------------------------------------------------------
+# scores
+
+
+def _frame(report: Report, test_set: str, metric: str) -> pd.DataFrame:
+    n = report.normalised
+    return n[(n.test_set == test_set) & (n.metric == metric)]
+
+
+def _raw(frame: pd.DataFrame, method: str, min_runs: int) -> dict[str, np.ndarray]:
+    """Per task (with at least ``min_runs``), the raw values of a method's runs (the
+    normalised scores where a stand-in report has no raw ``value``)."""
+    column = "value" if "value" in frame else "score"
+    rows = frame[frame.method == method]
+    out = {t: g[column].to_numpy(float) for t, g in rows.groupby("task", sort=True)}
+    return {t: v for t, v in out.items() if len(v) >= min_runs}
+
+
+def _references(
+    report: Report,
+    refs: References | None,
+    frame: pd.DataFrame,
+    test_set: str,
+    metric: str,
+    method: str,
+    rival: str,
+) -> dict[str, tuple]:
+    """Per task: ``(low, high)`` :class:`~robench.inference.Reference` of the normalisation,
+    a method reference carrying its runs (so that the bootstrap resamples them)."""
+    out: dict[str, tuple] = {}
+    table = getattr(report, "references", None)
+    if refs is None or "value" not in frame or table is None or table.empty:
+        return {
+            t: (inference.Reference(0.0), inference.Reference(1.0)) for t in frame.task.unique()
+        }
+    hits = table[(table.test_set == test_set) & (table.metric == metric)]
+    for row in hits.itertuples():
+        names = refs.for_task(row.task)
+        ends = []
+        for end, value in (("low", row.low), ("high", row.high)):
+            name = names[end]
+            if isinstance(name, str) and name in set(frame.method):
+                runs = frame[(frame.method == name) & (frame.task == row.task)]["value"]
+                shares = "x" if name == method else "y" if name == rival else ""
+                ends.append(inference.Reference(float(value), runs.to_numpy(float), shares))
+            else:
+                ends.append(inference.Reference(float(value)))
+        out[row.task] = tuple(ends)
+    return out  # fmt: skip
+
+
+def _task_runs(x: dict, y: dict, ends: dict) -> dict[str, inference.TaskRuns]:
+    tasks = sorted(set(x) & set(y) & set(ends))
+    return {t: inference.TaskRuns(x[t], y[t], *ends[t]) for t in tasks}
+
+
+def _validation_strongest(report: Report, claim: Claim) -> str | None:
+    """The comparator with the highest IQM, across tasks, of its held-out curve's last point
+    on the claim's metric (normalised by the in-range references); None without curves."""
+    from robench.report.learning_curves import points
+
+    table = getattr(report, "references", None)
+    if table is None or table.empty or not hasattr(report, "planned"):
+        return None
+    refs = table[(table.test_set == report.test_sets[0]) & (table.metric == claim.metric)]
+    best, best_iqm = None, -np.inf
+    for rival in claim.against:
+        scores = {}
+        for row in refs.itertuples():
+            frame = points(report, rival, row.task, None, claim.metric)
+            if frame.empty or row.high == row.low:
+                continue
+            last = frame[frame.share == frame.share.max()]["value"].to_numpy(float)
+            scores[row.task] = (last - row.low) / (row.high - row.low)
+        if len(scores) < len(refs) or not scores:
+            return None  # a comparator without curves on some task: no fair choice here
+        iqm = aggregate.aggregate_iqm(scores)
+        if iqm > best_iqm:
+            best, best_iqm = rival, iqm
+    return best
+
+
+def _test_strongest(frame: pd.DataFrame, claim: Claim, mine: dict, min_runs: int) -> str | None:
+    normalised = {m: _scores(frame, m, min_runs) for m in claim.against}
+    best, best_iqm = None, -np.inf
+    for rival, theirs in normalised.items():
+        tasks = sorted(set(mine) & set(theirs))
+        iqm = aggregate.aggregate_iqm({t: theirs[t] for t in tasks}) if tasks else -np.inf
+        if iqm > best_iqm:
+            best, best_iqm = rival, iqm
+    return best
 
 
 def _scores(frame: pd.DataFrame, method: str, min_runs: int) -> dict[str, np.ndarray]:
@@ -101,175 +256,251 @@ def _scores(frame: pd.DataFrame, method: str, min_runs: int) -> dict[str, np.nda
     return {t: v for t, v in out.items() if len(v) >= min_runs}
 
 
-def _common(x: dict, y: dict) -> tuple[dict, dict]:
-    tasks = sorted(set(x) & set(y))
-    return {t: x[t] for t in tasks}, {t: y[t] for t in tasks}
+# ---------------------------------------------------------------------------------------------
+# the table
+
+
+def _comparison(claim: Claim, runs: dict, stream, reps: int) -> dict:
+    """Across tasks: the IQM difference (references resampled), P(better), p-values."""
+    point, boot = inference.renormalised_replicates(
+        runs, inference.iqm_difference_of, reps=reps, seed=stream
+    )
+    d = inference.percentile_interval(point, boot)
+    xs = {t: r.normalised()[0] for t, r in runs.items()}
+    ys = {t: r.normalised()[1] for t, r in runs.items()}
+    p = aggregate.probability_of_improvement_interval(xs, ys, reps=reps, seed=stream)
+    threshold = -claim.margin if claim.kind == "not worse" else 0.0
+    p_for, p_against = inference.p_values(boot, threshold)
+    return {
+        "diff": d.point,
+        "diff_lo": d.low,
+        "diff_hi": d.high,
+        "p_improve": p.point,
+        "p_lo": p.low,
+        "p_hi": p.high,
+        "n_tasks": len(runs),
+        "p_for": p_for,
+        "p_against": p_against,
+        "verdict": verdict(claim.kind, d.point, d.low, d.high, p.low, p.high, claim.margin),
+    }
+
+
+def _per_task(claim, test_set, method, rivals_runs, reps, seed) -> tuple[list[dict], dict]:
+    """Per task and comparator: the difference of mean normalised scores with its interval
+    and verdict; and the claim's per-task summary."""
+    rows = []
+    for rival, runs in rivals_runs.items():
+        for task, r in runs.items():
+            stream = aggregate._stream(seed, "task", claim.name, test_set, method, rival, task)
+            point, boot = inference.renormalised_replicates(
+                {task: r}, inference.mean_difference_of, reps=reps, seed=stream
+            )
+            d = inference.percentile_interval(point, boot)
+            v = verdict(claim.kind, d.point, d.low, d.high, np.nan, np.nan, claim.margin)
+            rows.append(
+                {"claim": claim.name, "test_set": test_set, "method": method, "task": task,
+                 "comparator": rival, "diff": d.point, "diff_lo": d.low, "diff_hi": d.high,
+                 "n_x": r.x.size, "n_y": r.y.size, "verdict": v}
+            )  # fmt: skip
+    frame = pd.DataFrame(rows, columns=list(PER_TASK_COLUMNS))
+    tasks = sorted(set(frame.task))
+    threshold = -claim.margin if claim.kind == "not worse" else 0.0
+    holding = sum(bool((frame[frame.task == t].verdict == "supported").all()) for t in tasks)
+    against = sum(bool((frame[frame.task == t].verdict == "contradicted").any()) for t in tasks)
+    favour = sum(bool((frame[frame.task == t]["diff"] > threshold).all()) for t in tasks)
+    n = len(tasks)
+    needed = n if claim.per_task == "each" else int(np.floor(n * MOST)) + 1
+    if claim.per_task in ("each", "most") and n:
+        if holding >= needed:
+            summary = "supported"
+        elif n - against < needed:
+            summary = "contradicted"
+        else:
+            summary = "inconclusive" if favour >= needed else "not supported"
+    else:
+        summary, needed = "", np.nan
+    counts = "; ".join(
+        f"{method_label(rival)} {int((g['diff'] > threshold).sum())}/{len(g)}"
+        for rival, g in frame.groupby("comparator", sort=False)
+    )
+    return rows, {
+        "tasks_holding": holding,
+        "tasks_needed": needed,
+        "per_task_verdict": summary,
+        "per_task_counts": counts,
+    }
+
+
+def _k_effect_rows(report: Report, claim: Claim, reps: int, seed: int) -> list[dict]:
+    """Per test set, method and consecutive pair of ks: the ART slope with its interval."""
+    from robench.report.plots import _trial_dirs
+
+    rows = []
+    planned = getattr(report, "planned", None)
+    if planned is None or claim.task not in set(planned.task):
+        return rows
+    for test_set in claim.test_sets or tuple(report.test_sets):
+        for method in claim.methods:
+            per_k = {}
+            for k in claim.ks:
+                runs = []
+                for d in _trial_dirs(report, method, claim.task, float(k)):
+                    ev = pd.read_csv(d / "eval.csv")
+                    if "test_set" in ev:
+                        ev = ev[ev.test_set == test_set]
+                    if len(ev) >= claim.groups:
+                        runs.append(ev["return"].to_numpy(float))
+                if len(runs) >= 2:
+                    per_k[k] = runs
+            present = [k for k in claim.ks if k in per_k]
+            for a, b in zip(present[:-1], present[1:]):
+                stream = aggregate._stream(seed, "k", claim.name, test_set, method, f"{a}-{b}")
+                point, boot = inference.art_slope_replicates(
+                    per_k[a], per_k[b], claim.groups, reps=reps, seed=stream
+                )
+                d = inference.percentile_interval(point, boot)
+                # the claim: the slope lies below 0 (flip the sign to read it as "better")
+                p_below, p_above = inference.p_values(boot, 0.0)
+                v = verdict("better", -d.point, -d.high, -d.low, np.nan, np.nan)
+                rows.append(
+                    {"claim": claim.name, "kind": claim.kind, "test_set": test_set,
+                     "metric": "ART slope", "method": method, "comparator": f"k={a:g}",
+                     "role": f"k {a:g} → {b:g}", "diff": d.point, "diff_lo": d.low,
+                     "diff_hi": d.high, "p_improve": np.nan, "p_lo": np.nan, "p_hi": np.nan,
+                     "n_tasks": 1, "p_for": p_above, "p_against": p_below, "verdict": v,
+                     "tasks_holding": np.nan, "tasks_needed": np.nan, "per_task_verdict": "",
+                     "per_task_counts": f"{len(per_k[a])} and {len(per_k[b])} seeds"}
+                )  # fmt: skip
+    return rows
 
 
 def assess_claims(
     report: Report,
     claims: Sequence[Claim],
     *,
+    references: References | None = None,
     reps: int = 2000,
     seed: int = 0,
     min_runs: int = 2,
 ) -> pd.DataFrame:
-    """One row per claim, test set and claimant method (:data:`CLAIM_COLUMNS`), from the
-    report's normalised scores (its statistics across tasks). A task enters a comparison when
-    both sides have at least ``min_runs`` runs on it (a bootstrap of one run has no spread and
-    would give a zero-width interval); a method or comparator without such a task gives no
-    row. Intervals are 95%, from ``reps`` stratified-bootstrap replicates seeded per row (the
-    same store gives the same table)."""
+    """One row per claim, test set, claimant method and comparator role
+    (:data:`CLAIM_COLUMNS`), with Holm's correction over all of them; the per-task rows in
+    ``.attrs["per_task"]`` (:data:`PER_TASK_COLUMNS`).
+
+    A task enters a comparison when both sides have at least ``min_runs`` runs on it (a
+    bootstrap of one run has no spread and would give a zero-width interval); a method or
+    comparator without such a task gives no row. With ``references`` (the suite's), a
+    reference that is a method's mean has its runs resampled in every replicate; without, the
+    report's normalised scores are taken as given. Intervals are 95%, from ``reps``
+    stratified-bootstrap replicates seeded per row (the same store gives the same table)."""
     if min_runs < 1:
         raise ValueError(f"min_runs must be >= 1, got {min_runs}")
-    normalised = report.normalised
-    rows = []
+    rows: list[dict] = []
+    per_task: list[dict] = []
     for claim in claims:
-        sets = claim.test_sets or tuple(report.test_sets)
-        for test_set in sets:
-            frame = normalised[
-                (normalised.test_set == test_set) & (normalised.metric == claim.metric)
-            ]
+        if claim.kind == "k effect":
+            rows += _k_effect_rows(report, claim, reps, seed)
+            continue
+        chosen = None
+        if claim.comparator == "strongest" and claim.select == "validation":
+            chosen = _validation_strongest(report, claim)
+        for test_set in claim.test_sets or tuple(report.test_sets):
+            frame = _frame(report, test_set, claim.metric)
             if frame.empty:
                 continue
-            rivals = {m: _scores(frame, m, min_runs) for m in claim.against}
-            rivals = {m: s for m, s in rivals.items() if s}
-            if not rivals:
-                continue
             for method in claim.methods:
-                mine = _scores(frame, method, min_runs)
+                mine = _raw(frame, method, min_runs)
                 if not mine:
                     continue
-                # the strongest comparator on the tasks this method has
-                best, best_iqm = None, -np.inf
-                for rival, theirs in rivals.items():
-                    _, y = _common(mine, theirs)
-                    iqm = aggregate.aggregate_iqm(y) if y else -np.inf
-                    if iqm > best_iqm:
-                        best, best_iqm = rival, iqm
-                if best is None:
-                    continue
-                x, y = _common(mine, rivals[best])
-                stream = aggregate._stream(seed, "claim", claim.metric, test_set, method, best)
-                d = aggregate.iqm_difference_interval(x, y, reps=reps, seed=stream)
-                p = aggregate.probability_of_improvement_interval(x, y, reps=reps, seed=stream)
-                rows.append(
-                    {
-                        "claim": claim.name,
-                        "test_set": test_set,
-                        "metric": claim.metric,
-                        "method": method,
-                        "comparator": best,
-                        "diff": d.point,
-                        "diff_lo": d.low,
-                        "diff_hi": d.high,
-                        "p_improve": p.point,
-                        "p_lo": p.low,
-                        "p_hi": p.high,
-                        "n_tasks": len(x),
-                        "verdict": verdict(
-                            claim.kind, d.point, d.low, d.high, p.low, p.high, claim.margin
-                        ),
-                    }
-                )
-    return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
-
-
-CLAIMS_EXPLANATION = (
-    "Each claim of the suite's report.claims, per test set and method, against the strongest "
-    "of its comparators (the highest IQM): the IQM difference of normalised scores and "
-    "P(better), each with its 95% stratified-bootstrap CI, on the tasks where both sides have "
-    "two runs. Supported / contradicted: both intervals on one side of no effect (for "
-    "'not worse': the difference's interval above / below minus the margin); otherwise "
-    "inconclusive (the point favours the claim) or not supported at this budget."
-)
-
-
-def claims_rows(report: Report) -> tuple[list[str], list[list[str]]]:
-    """The claims table (:attr:`Report.claims`) as rows."""
-    header = ["claim", "set", "method", "against", "IQM diff [95% CI]", "P(better)", "verdict"]
-    body = [
-        [
-            r.claim,
-            r.test_set,
-            method_label(r.method),
-            method_label(r.comparator),
-            f"{r.diff:+.2f} [{r.diff_lo:+.2f}, {r.diff_hi:+.2f}]",
-            f"{r.p_improve:.2f} [{r.p_lo:.2f}, {r.p_hi:.2f}]",
-            r.verdict,
+                if claim.comparator != "strongest":
+                    roles = [(claim.comparator, "declared")]
+                elif chosen is not None:
+                    roles = [(chosen, "strongest (validation)")]
+                else:
+                    best = _test_strongest(frame, claim, _scores(frame, method, min_runs),
+                                           min_runs)  # fmt: skip
+                    roles = [(best, "strongest (test)")] if best else []
+                if claim.fixed and roles and claim.fixed != roles[0][0]:
+                    roles.append((claim.fixed, "fixed"))
+                rivals_runs = {}
+                for rival in claim.against:
+                    theirs = _raw(frame, rival, min_runs)
+                    ends = _references(report, references, frame, test_set, claim.metric,
+                                       method, rival)  # fmt: skip
+                    runs = _task_runs(mine, theirs, ends)
+                    if runs:
+                        rivals_runs[rival] = runs
+                summary = {"tasks_holding": np.nan, "tasks_needed": np.nan,
+                           "per_task_verdict": "", "per_task_counts": ""}  # fmt: skip
+                if claim.per_task:
+                    wanted = {r: v for r, v in rivals_runs.items() if r in claim.rivals}
+                    more, summary = _per_task(claim, test_set, method, wanted, reps, seed)
+                    per_task += more
+                for rival, role in roles:
+                    runs = rivals_runs.get(rival)
+                    if not runs:
+                        continue
+                    stream = aggregate._stream(seed, "claim", claim.metric, test_set, method,
+                                               rival)  # fmt: skip
+                    rows.append(
+                        {"claim": claim.name, "kind": claim.kind, "test_set": test_set,
+                         "metric": claim.metric, "method": method, "comparator": rival,
+                         "role": role, **_comparison(claim, runs, stream, reps), **summary}
+                    )  # fmt: skip
+    table = pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
+    if not table.empty:
+        table["p_for_holm"] = inference.holm(table["p_for"].to_numpy(float))
+        table["p_against_holm"] = inference.holm(table["p_against"].to_numpy(float))
+        table["verdict_holm"] = [
+            holm_verdict(v, a, b)
+            for v, a, b in zip(table.verdict, table.p_for_holm, table.p_against_holm)
         ]
-        for r in report.claims.itertuples()
-    ]
-    return header, body
+    table.attrs["per_task"] = pd.DataFrame(per_task, columns=list(PER_TASK_COLUMNS))
+    return table
 
 
-def claims_markdown(report: Report, level: str = "##") -> str:
-    """The claims section as Markdown ("" when the suite declares none)."""
-    if report.claims.empty:
-        return ""
-    from robench.report.render import _md_table  # render imports this module when it renders
-
-    return "\n".join(
-        [f"{level} Claims", "", CLAIMS_EXPLANATION, "", _md_table(*claims_rows(report)), ""]
+def claims_coverage(
+    report: Report, claims: Sequence[Claim], *, sims: int = 200, reps: int = 500, seed: int = 0
+) -> dict[str, float | int]:
+    """The coverage of the nominal 95% intervals at the store's number of seeds, simulated
+    under no difference (:func:`robench.inference.interval_coverage`): each task's pool is the
+    normalised scores of the claims' methods and comparators on the in-range test set, each
+    method's runs centred on its mean. ``{"across": …, "per_task": …, "seeds": n, "tasks": T}``
+    (``{}`` without scores)."""
+    metrics = [c.metric for c in claims if c.metric]
+    names = {m for c in claims for m in (*c.methods, *c.against)}
+    n = report.normalised
+    if not metrics or n.empty:
+        return {}
+    frame = n[(n.test_set == report.test_sets[0]) & n.metric.isin(metrics) & n.method.isin(names)]
+    if frame.empty:
+        return {}
+    centred = frame.score - frame.groupby(["metric", "method", "task"]).score.transform("mean")
+    pools = {t: centred[frame.task == t].to_numpy(float) for t in sorted(set(frame.task))}
+    pools = {t: p[np.isfinite(p)] for t, p in pools.items()}
+    pools = {t: p for t, p in pools.items() if p.size >= 2}
+    if not pools:
+        return {}
+    seeds = int(frame.groupby(["metric", "method", "task"]).size().median())
+    across = inference.interval_coverage(
+        pools, seeds, inference.iqm_difference_of, sims=sims, reps=reps, seed=seed
     )
+    first = sorted(pools)[0]
+    per_task = float(np.mean([
+        inference.interval_coverage({t: pools[t]}, seeds, inference.mean_difference_of,
+                                    sims=sims // 2, reps=reps, seed=seed + 1)
+        for t in sorted(pools)
+    ])) if first else float("nan")  # fmt: skip
+    return {"across": across, "per_task": per_task, "seeds": seeds, "tasks": len(pools)}
 
 
-VERDICT_COLORS = {
-    "supported": "tab:green",
-    "contradicted": "tab:red",
-    "inconclusive": "tab:grey",
-    "not supported at this budget": "tab:orange",
-}
-
-
-def plot_claims(table: pd.DataFrame, out, *, labels=None, margins=None, title: str | None = None):
-    """The claims table as a forest plot: per row, the IQM difference with its 95% interval,
-    coloured by verdict, a solid line at no difference and a dotted one at each non-inferiority
-    margin.
-
-    Args:
-        table: :func:`assess_claims`' result (one row per claim, test set and method).
-        out: Path of the PNG.
-        labels: ``{method: label}`` for the row names (the method's name when absent).
-        margins: ``{claim name: margin}`` of the ``not worse`` claims, drawn at ``-margin``.
-        title: Figure title.
-
-    Returns:
-        ``Path(out)``, or None (and no file) for an empty table.
-    """
-    from pathlib import Path
-
-    from robench.report.plots import _plt
-
-    if table.empty:
-        return None
-    labels = labels or {}
-    plt = _plt()
-    n = len(table)
-    fig, ax = plt.subplots(figsize=(8.0, 1.4 + 0.42 * n), dpi=100, layout="constrained")
-    y = np.arange(n)[::-1]
-    for yi, r in zip(y, table.itertuples()):
-        color = VERDICT_COLORS.get(r.verdict, "black")
-        ax.hlines(yi, r.diff_lo, r.diff_hi, color=color, lw=3, alpha=0.7)
-        ax.plot([r.diff], [yi], "o", color=color, markersize=5)
-        margin = (margins or {}).get(r.claim)
-        if margin:
-            ax.vlines(-margin, yi - 0.4, yi + 0.4, color="grey", ls=":", lw=1)
-    ax.axvline(0.0, color="black", lw=0.8)
-    names = [
-        f"{labels.get(r.method, r.method)} vs {labels.get(r.comparator, r.comparator)}: "
-        f"{r.claim} ({r.test_set})"
-        for r in table.itertuples()
-    ]
-    ax.set_yticks(y, names, fontsize=8)
-    ax.set_xlabel("IQM difference of normalised scores (95% CI); > 0 favours the claim")
-    handles = [
-        plt.Line2D([], [], color=c, lw=3, label=v)
-        for v, c in VERDICT_COLORS.items()
-        if v in set(table["verdict"])
-    ]
-    ax.legend(handles=handles, fontsize=8, loc="best")
-    ax.set_title(title or "The claims, across tasks")
-    fig.savefig(out)
-    plt.close(fig)
-    return Path(out)
+# the views, re-exported: robench.report.claims is the one name a caller needs
+from robench.report.claims_render import (  # noqa: E402
+    CLAIMS_EXPLANATION,
+    claim_tables,
+    claims_markdown,
+    claims_rows,
+    coverage_sentence,
+    per_task_rows,
+    plot_claims,
+)

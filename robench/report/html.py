@@ -133,14 +133,28 @@ def _sections(report: Report, with_paper: bool) -> list[dict]:
             }
         )
     if not report.claims.empty:
-        from robench.report.claims import CLAIMS_EXPLANATION, claims_rows
+        from robench.report.claims import (
+            CLAIMS_EXPLANATION,
+            claim_tables,
+            coverage_sentence,
+            per_task_rows,
+        )
 
+        coverage = report.claims.attrs.get("coverage")
+        tables = [
+            _table(header, body, f"{name}: {said}" if said else name)
+            for name, said, header, body in claim_tables(report)
+        ]
+        header, body = per_task_rows(report)
+        if body:
+            tables.append(_table(header, body, "Claims per task"))
         sections.append(
             {
                 "title": "Claims",
                 "anchor": "claims",
                 "explain": CLAIMS_EXPLANATION,
-                "blocks": [{"tables": [_table(*claims_rows(report))]}],
+                "notes": [coverage_sentence(coverage)] if coverage else [],
+                "blocks": [{"tables": tables}],
             }
         )
     if not report.diagnostics.empty:

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from robench import metrics
+from robench.inference import art_groups
 from robench.record import TrialRecord
 from robench.report.names import method_label, task_label
 from robench.report.tables import Report
@@ -127,15 +128,6 @@ def plot_heatmaps(report: Report, task: str, out: str | Path) -> dict:
     fig.savefig(out)
     plt.close(fig)
     return values
-
-
-def art_groups(returns: np.ndarray, groups: int = 10) -> np.ndarray:
-    """Average return of the trajectories (ART) in each of ``groups`` equal-size groups of the
-    returns sorted ascending (the paper's Figures 3–4). ``(n,)`` → ``(groups,)``."""
-    r = np.sort(np.asarray(returns, dtype=float))
-    if r.size < groups:
-        raise ValueError(f"ART needs at least {groups} returns, got {r.size}")
-    return np.array([chunk.mean() for chunk in np.array_split(r, groups)])
 
 
 def plot_art(report: Report, task: str, out: str | Path, ks=(0, 1, 5, 21)) -> dict:

@@ -276,10 +276,9 @@ def render_rich(report: Report, console, with_paper: bool = False, full: bool = 
             console.rule(f"[bold]{_set_title(name)}[/]")
         _render_rich_one(sub, console, with_paper and name == IN_RANGE, full)
     if not report.claims.empty:
-        from robench.report.claims import CLAIMS_EXPLANATION, claims_rows
+        from robench.report.claims_render import print_claims
 
-        header, body = claims_rows(report)
-        print_fitted(console, header, body, "Claims", keys=3, caption=CLAIMS_EXPLANATION)
+        print_claims(report, console, full)
     if full and not report.diagnostics.empty:
         header, body = _diagnostic_rows(report)
         print_fitted(

@@ -1,0 +1,225 @@
+"""The claims table's views: rows for the terminal, Markdown and HTML reports (one table per
+claim, its sentence above it), the per-task rows, the coverage sentence and the forest plot.
+The assessment is :mod:`robench.report.claims`, which re-exports these."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from robench.report.names import method_label, task_label
+from robench.report.tables import Report
+
+__all__ = [
+    "CLAIMS_EXPLANATION",
+    "claim_tables",
+    "claims_markdown",
+    "claims_rows",
+    "coverage_sentence",
+    "per_task_rows",
+    "plot_claims",
+    "print_claims",
+]
+
+
+CLAIMS_EXPLANATION = (
+    "Each claim of the suite's report.claims, per test set and method: the IQM difference of "
+    "normalised scores against the comparator across tasks, with its 95% stratified-bootstrap "
+    "CI (the normalising DR-G runs resampled too), and P(better). The comparator is the "
+    "claim's own, or the strongest baseline picked by the rule in the 'against' column "
+    "(validation: the held-out curves), with the fixed one beside it. Supported / "
+    "contradicted: both intervals on one side of no effect (not worse: the difference's "
+    "interval above / below minus the margin); otherwise inconclusive (the point favours the "
+    "claim) or not supported. Holm: the same verdict after Holm's correction over every row. "
+    "Per task: the tasks where the claim holds by its interval, of those needed (each: all; "
+    "most: more than half). The intervals are nominal; their simulated coverage is below."
+)
+
+
+def _fmt_p(lo: float, hi: float, point: float) -> str:
+    if not np.isfinite(point):
+        return "–"
+    return f"{point:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+ROLE_NOTES = {
+    "strongest (validation)": "best held-out",
+    "strongest (test)": "best on test",
+    "fixed": "fixed",
+    "declared": "",
+}
+
+
+def _row(r) -> list[str]:
+    if r.kind == "k effect":
+        against, what = r.role, "slope"
+    else:
+        note = ROLE_NOTES.get(r.role, r.role)
+        against = method_label(r.comparator) + (f" ({note})" if note else "")
+        what = "IQM"
+    per_task = ""
+    counts = r.per_task_counts if isinstance(r.per_task_counts, str) else ""
+    if r.kind != "k effect" and counts:
+        per_task = f"point favours vs {counts}"
+    if r.per_task_verdict:
+        per_task = (
+            f"{r.per_task_verdict}: holds on {int(r.tasks_holding)} of {int(r.n_tasks)} tasks "
+            f"(needs {int(r.tasks_needed)}); {per_task}"
+        )
+    return [
+        r.test_set,
+        method_label(r.method),
+        against,
+        f"{what} {r.diff:+.2f} [{r.diff_lo:+.2f}, {r.diff_hi:+.2f}]",
+        _fmt_p(r.p_lo, r.p_hi, r.p_improve),
+        r.verdict,
+        r.verdict_holm,
+        per_task,
+    ]
+
+
+CLAIM_HEADER = ["set", "method", "against", "difference [95% CI]", "P(better)", "verdict",
+                "Holm", "per task"]  # fmt: skip
+
+
+def claims_rows(report: Report) -> tuple[list[str], list[list[str]]]:
+    """The claims table (:attr:`Report.claims`) as rows, the claim's name first."""
+    body = [[r.claim, *_row(r)] for r in report.claims.itertuples()]
+    return ["claim", *CLAIM_HEADER], body
+
+
+def claim_tables(report: Report) -> list[tuple[str, str, list[str], list[list[str]]]]:
+    """One table per claim: ``(name, its sentence and source or "", header, rows)``, in the
+    order declared (a table a claim reads at 80 columns, its long name as the title)."""
+    quotes = report.claims.attrs.get("quotes", {})
+    out = []
+    for name, rows in report.claims.groupby("claim", sort=False):
+        quote, source = quotes.get(name, ("", ""))
+        said = f"“{quote}” ({source})" if quote else ""
+        out.append((name, said, list(CLAIM_HEADER), [_row(r) for r in rows.itertuples()]))
+    return out
+
+
+def print_claims(report: Report, console, full: bool = True) -> None:
+    """The claims section on a rich console: a table per claim under its sentence, fitted to
+    the console's width, the coverage sentence, and (``full``) the per-task rows."""
+    from robench.report.render import print_fitted
+
+    console.rule("[bold]Claims[/]")
+    console.print(CLAIMS_EXPLANATION, highlight=False)
+    for name, said, header, body in claim_tables(report):
+        if said:
+            console.print(f"[dim]{said}[/]", highlight=False)
+        print_fitted(console, header, body, name, keys=2)
+    coverage = report.claims.attrs.get("coverage")
+    if coverage:
+        console.print(coverage_sentence(coverage), highlight=False)
+    header, body = per_task_rows(report)
+    if body and full:
+        print_fitted(console, header, body, "Claims per task", keys=4)
+
+
+def per_task_rows(report: Report) -> tuple[list[str], list[list[str]]]:
+    """The per-task comparisons behind the claims' per-task part, as rows."""
+    frame = report.claims.attrs.get("per_task", pd.DataFrame()) if not report.claims.empty else None
+    header = ["claim", "set", "method", "task", "against", "mean diff [95% CI]", "verdict"]
+    if frame is None or frame.empty:
+        return header, []
+    body = [
+        [r.claim, r.test_set, method_label(r.method), task_label(r.task),
+         method_label(r.comparator), f"{r.diff:+.2f} [{r.diff_lo:+.2f}, {r.diff_hi:+.2f}]",
+         r.verdict]
+        for r in frame.itertuples()
+    ]  # fmt: skip
+    return header, body
+
+
+def claims_markdown(report: Report, level: str = "##") -> str:
+    """The claims section as Markdown ("" when the suite declares none): the paper's sentences,
+    the table, the per-task counts behind it and the intervals' simulated coverage."""
+    if report.claims.empty:
+        return ""
+    from robench.report.render import _md_table  # render imports this module when it renders
+
+    out = [f"{level} Claims", "", CLAIMS_EXPLANATION, ""]
+    for name, said, header, body in claim_tables(report):
+        out += [f"**{name}**" + (f": {said}" if said else ""), "", _md_table(header, body), ""]
+    coverage = report.claims.attrs.get("coverage") or {}
+    if coverage:
+        out += [coverage_sentence(coverage), ""]
+    header, body = per_task_rows(report)
+    if body:
+        out += [f"{level}# Claims per task", "", _md_table(header, body), ""]
+    return "\n".join(out)
+
+
+def coverage_sentence(coverage: dict) -> str:
+    """One sentence on the intervals' simulated coverage (:func:`claims_coverage`)."""
+    return (
+        f"The intervals are nominal. At {coverage['seeds']} seeds a side, simulated under no "
+        f"difference from the store's own scores, the 95% interval of the IQM difference across "
+        f"{coverage['tasks']} tasks held the truth in {coverage['across']:.0%} of the "
+        f"simulations, and a per-task interval in {coverage['per_task']:.0%}."
+    )
+
+
+VERDICT_COLORS = {
+    "supported": "tab:green",
+    "contradicted": "tab:red",
+    "inconclusive": "tab:grey",
+    "not supported": "tab:orange",
+}
+
+
+def plot_claims(table: pd.DataFrame, out, *, labels=None, margins=None, title: str | None = None):
+    """The claims table as a forest plot: per row, the IQM difference with its 95% interval,
+    coloured by verdict, a solid line at no difference and a dotted one at each non-inferiority
+    margin.
+
+    Args:
+        table: :func:`assess_claims`' result (one row per claim, test set and method).
+        out: Path of the PNG.
+        labels: ``{method: label}`` for the row names (the method's name when absent).
+        margins: ``{claim name: margin}`` of the ``not worse`` claims, drawn at ``-margin``.
+        title: Figure title.
+
+    Returns:
+        ``Path(out)``, or None (and no file) for an empty table.
+    """
+    from pathlib import Path
+
+    from robench.report.plots import _plt
+
+    table = table[table["kind"] != "k effect"] if "kind" in table else table
+    if table.empty:
+        return None
+    labels = labels or {}
+    plt = _plt()
+    n = len(table)
+    fig, ax = plt.subplots(figsize=(8.0, 1.4 + 0.42 * n), dpi=100, layout="constrained")
+    y = np.arange(n)[::-1]
+    for yi, r in zip(y, table.itertuples()):
+        color = VERDICT_COLORS.get(r.verdict, "black")
+        ax.hlines(yi, r.diff_lo, r.diff_hi, color=color, lw=3, alpha=0.7)
+        ax.plot([r.diff], [yi], "o", color=color, markersize=5)
+        margin = (margins or {}).get(r.claim)
+        if margin:
+            ax.vlines(-margin, yi - 0.4, yi + 0.4, color="grey", ls=":", lw=1)
+    ax.axvline(0.0, color="black", lw=0.8)
+    names = [
+        f"{labels.get(r.method, r.method)} vs {labels.get(r.comparator, r.comparator)}: "
+        f"{r.claim} ({r.test_set})"
+        for r in table.itertuples()
+    ]
+    ax.set_yticks(y, names, fontsize=8)
+    ax.set_xlabel("IQM difference of normalised scores (95% CI); > 0 favours the claim")
+    handles = [
+        plt.Line2D([], [], color=c, lw=3, label=v)
+        for v, c in VERDICT_COLORS.items()
+        if v in set(table["verdict"])
+    ]
+    ax.legend(handles=handles, fontsize=8, loc="best")
+    ax.set_title(title or "The claims, across tasks")
+    fig.savefig(out)
+    plt.close(fig)
+    return Path(out)
