@@ -26,8 +26,10 @@ import sys
 from datetime import datetime, timedelta
 from pathlib import Path
 
+import arms
 import numpy as np
 import pandas as pd
+from arms import num
 
 from robench.report import build_report, method_label, task_label
 from robench.report.claims import plot_claims
@@ -52,6 +54,7 @@ from robench.report.render import _md_table as md_table
 ROOT = Path(__file__).resolve().parent.parent
 STORE = ROOT / "results" / "reference" / "reduced-2"
 BUDGET_STORE = ROOT / "results" / "reference" / "reduced-budget"
+ROUND_STORE = ROOT / "results" / "reference" / "reduced-round"
 MINI_STORE = ROOT / "results" / "reference" / "mini"  # the first run, a record
 TEMPLATE = ROOT / "benchmarks" / "reproduction" / "template.md"
 DOC = ROOT / "docs" / "REPRODUCTION.md"
@@ -59,7 +62,7 @@ FIGURES = ROOT / "docs" / "reproduction"
 PLACEHOLDER = re.compile(r"\{\{\s*([a-z0-9_]+)\s*\}\}")
 
 UOR = ("db-uor", "df-uor")
-SUITE_FILE = ROOT / "suites" / "reduced.yaml"  # its report.claims: the paper's three claims
+SUITE_FILE = ROOT / "suites" / "reduced.yaml"  # its report.claims: the paper's claims
 
 
 def declared_claims():
@@ -84,14 +87,6 @@ SHARES = (0.1, 0.5, 1.0)  # the held-out curve's points the tables print
 # numbers as the page writes them
 
 
-def num(x: float) -> str:
-    """A return or score: 3 significant figures below 100, whole numbers above, − for minus."""
-    if x is None or not np.isfinite(x):
-        return "–"
-    text = f"{x:.0f}" if abs(x) >= 99.95 else f"{x:#.3g}" if abs(x) >= 0.995 else f"{x:.2f}"
-    return text.replace("-", "−")
-
-
 def ci(point: float, low: float, high: float) -> str:
     return f"{num(point)} [{num(low)}, {num(high)}]"
 
@@ -113,10 +108,20 @@ def trial_records(store: Path) -> list[dict]:
     return out
 
 
-def status_facts(report, store: Path, name: str) -> dict[str, str]:
-    """How far a study got: trials done of planned, worker time, span, steps and rates."""
+def planned_trials(suite_file: Path) -> int:
+    """How many trials the suite file plans (the store's manifest is the plan of its last run,
+    which may predate the file)."""
+    from robench.study.suite import load_suite
+
+    return len(load_suite(suite_file).trials)
+
+
+def status_facts(report, store: Path, name: str, planned_n: int | None = None) -> dict[str, str]:
+    """How far a study got: trials done of planned (``planned_n``, or the store's plan),
+    worker time, span, steps and rates."""
     planned = report.planned
     done = int((planned.status == "done").sum())
+    total = len(planned) if planned_n is None else planned_n
     records = trial_records(store)
     work = sum(r["train_seconds"] + r["eval_seconds"] for r in records)
     steps = sum(r["env_steps"] for r in records)
@@ -143,8 +148,8 @@ def status_facts(report, store: Path, name: str) -> dict[str, str]:
     )
     f = {
         f"{name}_done": f"{done}",
-        f"{name}_planned": f"{len(planned)}",
-        f"{name}_left": f"{len(planned) - done}",
+        f"{name}_planned": f"{total}",
+        f"{name}_left": f"{total - done}",
         f"{name}_worker_hours": f"{work / 3600:.1f}",
         f"{name}_span": duration((max(ends) - min(starts)).total_seconds()) if ends else "–",
         f"{name}_env_steps": f"{steps / 1e6:.0f} × 10⁶" if steps else "0",
@@ -153,7 +158,7 @@ def status_facts(report, store: Path, name: str) -> dict[str, str]:
         f"{name}_code": versions,
     }
     f[f"{name}_state"] = (
-        "complete" if done == len(planned) else f"in progress: {done} of {len(planned)} trials done"
+        "complete" if done == total else f"in progress: {done} of {total} trials done"
     )
     return f
 
@@ -162,54 +167,48 @@ def status_facts(report, store: Path, name: str) -> dict[str, str]:
 # the blocks of the page
 
 
+def _counts(verdicts: pd.Series) -> str:
+    return ", ".join(f"{n} {v}" for v, n in verdicts.value_counts().items()) or "none"
+
+
 def claims_block(report, figures: Path | None = None) -> tuple[str, dict[str, str]]:
-    """The claims table and a one-line count of its verdicts; with ``figures``, the table as
-    a forest plot, ``claims.png``."""
+    """The claims, a table per claim under the paper's sentence (robench report's own rows),
+    the per-task rows, the coverage sentence and counts of the verdicts; with ``figures``, the
+    comparisons across tasks as a forest plot, ``claims.png``."""
+    from robench.report.claims import claim_tables, coverage_sentence, per_task_rows
+
     table = report.claims  # robench report's own: the suite's report.claims
+    empty = {"claims_summary": "no comparison yet", "claims_summary_holm": "none",
+             "claims_summary_in_range": "none", "claims_per_task": "No per-task comparison yet.",
+             "claims_coverage": ""}  # fmt: skip
     if table.empty:
         return (
             "No task has two finished seeds of a UOR method and of a baseline yet: no claim "
             "can be assessed.",
-            {"claims_summary": "no comparison yet", "claims_summary_in_range": "none"},
+            empty,
         )
-    body = []
-    for r in table.itertuples():
-        body.append(
-            [
-                f"{method_label(r.method)} is {r.claim}",
-                r.test_set,
-                method_label(r.comparator),
-                ci(r.diff, r.diff_lo, r.diff_hi),
-                f"{r.p_improve:.2f} [{r.p_lo:.2f}, {r.p_hi:.2f}]",
-                f"{r.n_tasks}",
-                f"**{r.verdict}**",
-            ]
-        )
-    header = [
-        "claim",
-        "test set",
-        "against",
-        "IQM difference [95% CI]",
-        "P(better) [95% CI]",
-        "tasks",
-        "verdict",
-    ]
+    parts = []
+    for name, said, header, body in claim_tables(report):
+        parts += [f"#### {name}", ""]
+        if said:
+            parts += [f"> {said}", ""]
+        parts += [md_table(header, body), ""]
     if figures is not None:
         plot_claims(
             table,
             figures / "claims.png",
             labels={m: method_label(m) for m in report.methods},
             margins={c.name: c.margin for c in declared_claims() if c.kind == "not worse"},
-            title="The paper's claims: UOR against the strongest baseline, across tasks",
+            title="The paper's claims, across tasks",
         )
-    counts = table["verdict"].value_counts()
-    paper = table[table.test_set == "in-range"]["verdict"].value_counts()
-    words = ", ".join(f"{n} {v}" for v, n in counts.items())
-    summary = f"{len(table)} comparisons: {words}"
-    in_range = ", ".join(f"{n} {v}" for v, n in paper.items())
-    return md_table(header, body), {
-        "claims_summary": summary,
-        "claims_summary_in_range": in_range or "none",
+    header, body = per_task_rows(report)
+    coverage = table.attrs.get("coverage") or {}
+    return "\n".join(parts).strip(), {
+        "claims_summary": f"{len(table)} comparisons: {_counts(table.verdict)}",
+        "claims_summary_holm": _counts(table.verdict_holm),
+        "claims_summary_in_range": _counts(table[table.test_set == "in-range"].verdict),
+        "claims_per_task": md_table(header, body) if body else empty["claims_per_task"],
+        "claims_coverage": coverage_sentence(coverage) if coverage else "",
     }
 
 
@@ -466,7 +465,7 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     drawn there too (the same report)."""
     report = build_report(STORE)
     f: dict[str, str] = {}
-    f.update(status_facts(report, STORE, "study"))
+    f.update(status_facts(report, STORE, "study", planned_trials(SUITE_FILE)))
     written: list[str] = []
     if figures is not None:
         figures.mkdir(parents=True, exist_ok=True)
@@ -484,29 +483,47 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f["learned"] = learned_markdown(report).strip()
     f["own_target"], own = own_target_block(report)
     f.update(own)
-    budget = None
-    if list(BUDGET_STORE.glob("*/DONE")):  # a store with a finished trial (else: not started)
-        budget = build_report(BUDGET_STORE)
-    if budget is not None:
-        f.update(status_facts(budget, BUDGET_STORE, "budget"))
-    else:
-        f.update({"budget_state": "not started: 0 of 10 trials done", "budget_code": "–"})
-        f.update({f"budget_{k}": "–" for k in ("worker_hours", "span", "env_steps", "rate")})
+    envs = report.provenance.get("environments", {})
+    f["study_environment"] = (
+        "simulator " + "; ".join(f"{e} ({n} trials)" for e, n in envs.items())
+        if envs
+        else "no simulator version recorded"
+    )
+    budget = build_report(BUDGET_STORE) if list(BUDGET_STORE.glob("*/DONE")) else None
+    round_ = build_report(ROUND_STORE) if list(ROUND_STORE.glob("*/DONE")) else None
+    arms_ = (("budget", budget, BUDGET_STORE, "reduced-budget.yaml"),
+             ("round", round_, ROUND_STORE, "reduced-round.yaml"))  # fmt: skip
+    for name, arm, store, suite_file in arms_:
+        planned = planned_trials(ROOT / "suites" / suite_file)
+        if arm is not None:
+            f.update(status_facts(arm, store, name, planned))
+        else:
+            f.update({f"{name}_state": f"not started: 0 of {planned} trials done"})
+            f.update({f"{name}_{k}": "–" for k in ("worker_hours", "span", "env_steps", "rate")})
     f["budget"], extra = budget_block(budget, figures)
-    complete = f["study_state"] == f["budget_state"] == "complete"
+    f["budget_tests"] = arms.test_set_block(budget, "half-cheetah")
+    f["round"], round_facts = arms.round_block(round_, report)
+    f.update(round_facts)
+    f["round_tests"] = arms.test_set_block(round_, "half-cheetah")
+    f["selection"], selection = arms.selection_block(STORE)
+    f.update(selection)
+    complete = f["study_state"] == f["budget_state"] == f["round_state"] == "complete"
     f["status_reading"] = (
-        "Every number below is of these finished trials."
+        "Every number in the tables below is of these finished trials."
         if complete
-        else "While a study runs, every number below is of the trials finished so far."
+        else "While a study runs, every number in the tables below is of the trials finished "
+        "so far."
     )
     f["status_rerun"] = (
-        "Both stores are complete: `robench run suites/reduced.yaml --results results/reference "
-        "--dry-run` (and the same for `suites/reduced-budget.yaml`) lists every trial as done, "
-        "and `python benchmarks/update_reproduction.py` regenerates this page and its figures."
+        "All three stores are complete: `robench run suites/reduced.yaml --results "
+        "results/reference --dry-run` (and the same for `suites/reduced-round.yaml` and "
+        "`suites/reduced-budget.yaml`) lists every trial as done, and `python "
+        "benchmarks/update_reproduction.py` regenerates this page and its figures."
         if complete
-        else "Resume both (finished trials are skipped, running ones resume from their committed "
-        "checkpoints): `nohup benchmarks/run_reduced_2.sh > results/reduced-2-run.log 2>&1 &`. "
-        "Then `python benchmarks/update_reproduction.py` regenerates this page and its figures."
+        else "Resume them from a worktree at a fixed commit (finished trials are skipped, "
+        "running ones resume from their committed checkpoints): `nohup "
+        "benchmarks/run_reduced_3.sh > results/reduced-3-run.log 2>&1 &`. Then `python "
+        "benchmarks/update_reproduction.py` regenerates this page and its figures."
     )
     if figures is not None:  # drawn by claims_block and budget_block
         written += [n for n in ("claims.png", *BUDGET_FIGURES) if (figures / n).exists()]

@@ -78,11 +78,7 @@ def test_the_reduced_suite_declares_the_papers_claims_and_its_six_seeds():
     assert all(c.quote and c.source for c in claims)
     assert claims[2].rivals == ("dr-g",) and claims[3].fixed == "dr-g"
     assert suite.model.seeds == [2, 4, 6, 8, 10, 12]
-    ks = {
-        (t.task, t.method): set()
-        for t in suite.trials
-        if t.method in ("db-uor", "df-uor")
-    }
+    ks = {(t.task, t.method): set() for t in suite.trials if t.method in ("db-uor", "df-uor")}
     for t in suite.trials:
         if t.method in ("db-uor", "df-uor"):
             ks[(t.task, t.method)].add(t.k)

@@ -1,6 +1,6 @@
-"""docs/REPRODUCTION.md (the second edition) and docs/reproduction-first-edition.md (the
-first, a record) state exactly what the committed stores report, and the second edition's
-template types no figure of its own."""
+"""docs/REPRODUCTION.md (the third edition) and docs/reproduction-first-edition.md (the
+first, a record) state exactly what the committed stores report, the page's template types no
+figure of its own, and the second edition stays as a record."""
 
 import re
 import sys
@@ -33,7 +33,7 @@ def test_the_first_run_still_reports():
     assert len(report.planned) == 90 and (report.planned.status == "done").all()
 
 
-def test_the_second_edition_is_what_its_stores_say():
+def test_the_page_is_what_its_stores_say():
     expected = up.render(up.facts())
     assert up.DOC.read_text() == expected, (
         "docs/REPRODUCTION.md differs from the stores: run python benchmarks/update_reproduction.py"
@@ -163,3 +163,57 @@ def test_the_own_target_block_reads_the_tail_metrics_of_both_k_from_the_trials()
     assert facts["k21_pairs_in"] == str(len(rows))
     assert facts["k21_wins_worst10_in"] == str(sum(higher(r, 4) for r in rows))
     assert facts["k21_wins_e21_in"] == str(sum(higher(r, 3) for r in rows))
+
+
+def test_the_second_edition_is_a_record_whose_figures_resolve():
+    doc = ROOT / "docs" / "reproduction-second-edition.md"
+    text = doc.read_text()
+    assert text.startswith("# A reduced reproduction of UOR-RL on one machine: the second edition")
+    links = re.findall(r"\]\((reproduction-second/[^)]+\.png)\)", text)
+    assert links and all((ROOT / "docs" / link).exists() for link in links)
+    assert "](reproduction/" not in text  # no link into the current page's figures
+
+
+def test_an_arms_test_set_cell_is_the_mean_and_std_of_its_seeds():
+    """A cell of the budget arm's test-set table by hand: DR-G's in-range worst 10%, mean ±
+    sample std over its seeds' trial.json summaries."""
+    import json
+
+    import arms
+    import numpy as np
+
+    values = []
+    for path in sorted(up.BUDGET_STORE.glob("*/trial.json")):
+        info = json.loads(path.read_text())
+        if info["spec"]["method"] == "dr-g":
+            values.append(info["test_sets"]["in-range"]["worst10"])
+    v = np.array(values)
+    want = f"{arms.num(v.mean())} ± {arms.num(v.std(ddof=1))}"
+    text = arms.test_set_block(build_report(up.BUDGET_STORE), "half-cheetah")
+    in_range = text.split("#### out-of-range")[0]
+    (row,) = [line for line in in_range.splitlines() if line.startswith("| DR-G |")]
+    assert row.split(" | ")[4] == want
+
+
+def test_the_round_block_counts_k21_against_k1_and_words_what_the_counts_say():
+    """The round-size block on the main store against itself (the same trials at both
+    "round sizes"): the counts match, so the sentence says "as often as"."""
+    import arms
+
+    report = build_report(up.STORE, tasks=["half-cheetah"])
+    text, facts = arms.round_block(report, report)
+    assert "#### k = 21 against k = 1, in-range" in text
+    assert facts["round_wins_e21_100"] == facts["round_wins_e21_16"]
+    assert "as often as at 16 episodes" in facts["round_sentence"]
+    assert "did not move k = 21 toward its own target" in facts["round_sentence"]
+    wins = {"100": {"E21": 3, "worst10": 2}, "16": {"E21": 0, "worst10": 1}}
+    assert "moved k = 21 toward" in arms.round_sentence(wins, 4, 4, {"100": {}, "16": {}})
+
+
+def test_the_rule_selection_is_disclosed_with_its_training_curve_check():
+    import arms
+
+    table, facts = arms.selection_block(up.STORE)
+    assert int(facts["selection_same"]) <= int(facts["selection_trials"])
+    assert "| DB-UOR |" in table and "| DF-UOR |" in table
+    assert facts["selection_agree"].startswith(("picks the same rule", "picks another rule"))

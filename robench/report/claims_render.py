@@ -120,17 +120,26 @@ def print_claims(report: Report, console, full: bool = True) -> None:
 
 
 def per_task_rows(report: Report) -> tuple[list[str], list[list[str]]]:
-    """The per-task comparisons behind the claims' per-task part, as rows."""
-    frame = report.claims.attrs.get("per_task", pd.DataFrame()) if not report.claims.empty else None
-    header = ["claim", "set", "method", "task", "against", "mean diff [95% CI]", "verdict"]
+    """The per-task comparisons behind the claims' per-task part, as rows: one per claim, test
+    set, method and task, a column per comparator (the difference of mean normalised scores
+    with its 95% CI, and its verdict)."""
+    frame = report.claims.attrs.get("per_task") if not report.claims.empty else None
     if frame is None or frame.empty:
-        return header, []
-    body = [
-        [r.claim, r.test_set, method_label(r.method), task_label(r.task),
-         method_label(r.comparator), f"{r.diff:+.2f} [{r.diff_lo:+.2f}, {r.diff_hi:+.2f}]",
-         r.verdict]
-        for r in frame.itertuples()
-    ]  # fmt: skip
+        return ["claim", "set", "method", "task"], []
+    rivals = list(dict.fromkeys(frame.comparator))
+    header = ["claim", "set", "method", "task", *(f"vs {method_label(r)}" for r in rivals)]
+    body = []
+    for (claim, test_set, method, task), g in frame.groupby(
+        ["claim", "test_set", "method", "task"], sort=False
+    ):
+        by = {r.comparator: r for r in g.itertuples()}
+        cells = [
+            f"{by[r].diff:+.2f} [{by[r].diff_lo:+.2f}, {by[r].diff_hi:+.2f}] {by[r].verdict}"
+            if r in by
+            else ""
+            for r in rivals
+        ]
+        body.append([claim, test_set, method_label(method), task_label(task), *cells])
     return header, body
 
 
