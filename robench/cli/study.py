@@ -389,8 +389,13 @@ def run_command(
         _fail(f"--log-every must be >= 0 seconds, got {log_every}")
     try:
         ex = make_executor(executor.value, workers, address)
+        notes = ex.connect()  # a refused token or an unreachable cluster fails here, on one line
     except (ValueError, RuntimeError) as exc:
         _fail(str(exc))
+    from rich.markup import escape
+
+    for text in notes:  # escaped: an IPv6 address in brackets is markup to rich
+        err_console.print(f"[yellow]warning:[/] {escape(text)}", highlight=False)
     logdir = tensorboard
     if logdir is None and s.model.tensorboard:
         logdir = results / s.model.tensorboard

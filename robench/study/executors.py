@@ -11,6 +11,7 @@ Both run :func:`execute`, so a suite gives the same results on either.
 from __future__ import annotations
 
 import io
+import logging
 import os
 import time
 import traceback
@@ -198,6 +199,10 @@ class LocalExecutor:
         self.workers = max(1, workers or os.cpu_count() or 1)
         self._running: dict[str, Any] = {}
 
+    def connect(self) -> list[str]:
+        """Nothing to connect to: this machine's processes need no set-up."""
+        return []
+
     def run(
         self,
         specs: Sequence[dict[str, Any]],
@@ -335,9 +340,13 @@ def _ray_execute(spec, messages, resume, checkpoint_every_s, streaming):
 class RayExecutor:
     """Trials as Ray tasks (1 CPU each) on a cluster or a local Ray instance.
 
+    A local instance listens on loopback only; a cluster is joined with Ray's token
+    authentication (:mod:`robench.study.ray_connect`). A Ray connection this process already
+    has (``ray.init`` by the caller) is used as it is.
+
     Args:
-        address: A cluster address (``ray://head:10001`` or ``auto``); None starts a local
-            instance with ``workers`` CPUs.
+        address: A cluster address (``HEAD:6379``, ``ray://head:10001`` or ``auto``); None
+            starts a local instance with ``workers`` CPUs.
         workers: CPUs of a local instance (ignored when connecting to a cluster).
     """
 
@@ -351,6 +360,29 @@ class RayExecutor:
         self.ray = ray
         self.address = address
         self.workers = workers
+        self._connected_here = False  # this executor started or joined Ray: it shuts it down
+
+    def connect(self) -> list[str]:
+        """Start the local instance or join the cluster now, unless this process is connected
+        already; the run does it otherwise. Call it first to fail before anything runs.
+
+        Returns:
+            Warning lines for the user (a cluster that runs without token authentication).
+
+        Raises:
+            RayConnectError: The cluster refused this driver (its line says what to set) or
+                could not be reached.
+        """
+        from robench.study.ray_connect import join_cluster, start_local
+
+        if self.ray.is_initialized():
+            return []
+        if self.address:
+            notes = join_cluster(self.ray, self.address)
+        else:
+            notes = start_local(self.ray, self.workers or os.cpu_count() or 1)
+        self._connected_here = True
+        return notes
 
     def run(
         self,
@@ -370,17 +402,8 @@ class RayExecutor:
 
         resume = resume or {}
         ray = self.ray
-        started_here = not ray.is_initialized()
-        if started_here:
-            if self.address:
-                ray.init(address=self.address, log_to_driver=False)
-            else:
-                ray.init(
-                    address="local",  # a new instance, even if a cluster runs on this machine
-                    num_cpus=self.workers or os.cpu_count(),
-                    log_to_driver=False,
-                    include_dashboard=False,
-                )
+        for note in self.connect():  # the CLI connected first and showed them; else log them
+            logging.getLogger(__name__).warning(note)
         remote = ray.remote(num_cpus=1, max_retries=0)(_ray_execute)
         # the queue lives on the driver's node, which a run cannot lose anyway: a lost worker
         # node then costs its trials only, never the progress and checkpoints of the others
@@ -426,12 +449,14 @@ class RayExecutor:
                     yield payload
         finally:
             messages.shutdown()
-            if started_here:
+            if self._connected_here:
+                self._connected_here = False
                 ray.shutdown()
 
     def shutdown(self) -> None:
         if self.ray.is_initialized():
             self.ray.shutdown()
+        self._connected_here = False
 
 
 def make_executor(name: str, workers: int | None = None, address: str | None = None):
