@@ -157,3 +157,65 @@ def test_after_the_driver_dies_a_rerun_resumes_on_the_cluster(tmp_path):
             print(f"{tid}: resumed from iteration {info['resumed_from_iteration']}")
         for got, want in zip(_files(store / tid), _files(tmp_path / "local" / "driver" / tid)):
             pd.testing.assert_frame_equal(got, want)
+
+
+def test_a_run_on_a_cluster_with_token_authentication_equals_a_local_run(tmp_path, monkeypatch):
+    """Issue 39: a head and one worker node started with ``RAY_AUTH_MODE=token`` and a token
+    (in a file ``RAY_AUTH_TOKEN_PATH`` names, as docs/cluster.md shows), and ``robench run
+    --address`` as its own process with the same token: it joins without a warning, and both
+    trials end as a local run's. Every Ray process is ended by its PID afterwards."""
+    import os
+    import secrets
+    import subprocess
+    import sys
+
+    from ray.cluster_utils import Cluster
+    from ray_processes import descendants, end
+
+    spec = {**SUITE, "name": "token", "seeds": [2], "budget": {"iterations": 6}}
+    suite = build_suite(spec)
+    assert len(suite.trials) == 2
+    straight = run_suite(suite, tmp_path / "local", LocalExecutor(workers=2))
+    assert straight.done == 2
+    (tmp_path / "s.yaml").write_text(json.dumps(spec))
+    token = tmp_path / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    token.chmod(0o600)
+    monkeypatch.setenv("RAY_AUTH_MODE", "token")  # the nodes started below inherit both
+    monkeypatch.setenv("RAY_AUTH_TOKEN_PATH", str(token))
+    monkeypatch.delenv("RAY_AUTH_TOKEN", raising=False)
+    home = tmp_path / "home"  # no ~/.ray/auth_token: the driver has the file above only
+    home.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "RAY_AUTH_TOKEN"}
+    env["HOME"] = str(home)
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0})
+    pids: dict[int, str] = {}
+    try:
+        cluster.add_node(num_cpus=2)
+        cluster.wait_for_nodes()
+        robench = [sys.executable, "-m", "robench.cli", "run", str(tmp_path / "s.yaml")]
+        args = ["--results", str(tmp_path / "r"), "--executor", "ray"]
+        args += ["--address", cluster.address]
+        t0 = time.time()
+        run = subprocess.run(
+            [*robench, *args], capture_output=True, text=True, env=env, timeout=600
+        )
+        seconds = time.time() - t0
+        pids |= descendants(os.getpid())
+    finally:
+        pids |= descendants(os.getpid())
+        cluster.shutdown()
+        end(pids)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "without token authentication" not in run.stderr, run.stderr
+    print(f"authenticated run: {' '.join(run.stdout.split())[-160:]} ({seconds:.0f} s)")
+    assert "2 trained" in run.stdout
+    for t in suite.trials:
+        tid = t.trial_id()
+        for got, want in zip(
+            _files(tmp_path / "r" / "token" / tid), _files(tmp_path / "local" / "token" / tid)
+        ):
+            pd.testing.assert_frame_equal(got, want)
+        assert (tmp_path / "r" / "token" / tid / "eval.csv").read_text() == (
+            tmp_path / "local" / "token" / tid / "eval.csv"
+        ).read_text()

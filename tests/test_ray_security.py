@@ -6,18 +6,15 @@ tests start is ended by its PID (the slow end-to-end run on an authenticated clu
 
 from __future__ import annotations
 
-import ipaddress
 import json
 import os
 import secrets
-import signal
-import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from ray_processes import command, descendants, end, is_loopback, parse_address, sockets
 
 from robench.study.ray_connect import SECURITY_DOC, refusal, token_source
 
@@ -107,53 +104,6 @@ def test_ray_s_order_of_token_sources(tmp_path):
 # --- real Ray processes, each ended by its PID ---
 
 
-def _children_by_parent() -> dict[int, list[int]]:
-    children: dict[int, list[int]] = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                stat = Path(f"/proc/{entry}/stat").read_text()
-            except OSError:
-                continue
-            parent = int(stat.rsplit(")", 1)[1].split()[1])
-            children.setdefault(parent, []).append(int(entry))
-    return children
-
-
-def _descendants(root: int) -> list[int]:
-    """Every process below ``root`` (Ray's GCS and raylet are its children, workers theirs)."""
-    children, found, todo = _children_by_parent(), [], [root]
-    while todo:
-        for child in children.get(todo.pop(), []):
-            found.append(child)
-            todo.append(child)
-    return found
-
-
-def _end(pids: list[int]) -> None:
-    """End the processes that outlived their shutdown, by PID: SIGTERM, then SIGKILL."""
-    for sig in (signal.SIGTERM, signal.SIGKILL):
-        alive = []
-        for pid in pids:
-            try:
-                os.kill(pid, sig)
-                alive.append(pid)
-            except ProcessLookupError:
-                pass
-        deadline = time.time() + 5
-        while alive and time.time() < deadline:
-            alive = [p for p in alive if Path(f"/proc/{p}").exists() and not _zombie(p)]
-            time.sleep(0.1)
-        pids = alive
-
-
-def _zombie(pid: int) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
-    except OSError:
-        return True
-
-
 @pytest.fixture
 def ray_pids():
     """The test's Ray processes: ``ray_pids.snapshot()`` before a shutdown records them, and
@@ -161,74 +111,24 @@ def ray_pids():
 
     class Pids:
         def __init__(self) -> None:
-            self.seen: set[int] = set()
+            self.seen: dict[int, str] = {}
 
         def snapshot(self) -> None:
-            self.seen |= set(_descendants(os.getpid()))
+            self.seen |= descendants(os.getpid())
 
     pids = Pids()
     yield pids
     pids.snapshot()
-    _end(sorted(pids.seen))
-
-
-def _sockets(pids: list[int]) -> list[tuple[str, str, int, int]]:
-    """``(protocol, address, port, pid)`` of every listening TCP socket and bound UDP socket
-    these processes hold, from /proc/net (IPv4 and IPv6)."""
-    owner = {}
-    for pid in pids:
-        try:
-            fds = os.listdir(f"/proc/{pid}/fd")
-        except OSError:
-            continue
-        for fd in fds:
-            try:
-                link = os.readlink(f"/proc/{pid}/fd/{fd}")
-            except OSError:
-                continue
-            if link.startswith("socket:["):
-                owner.setdefault(int(link[8:-1]), pid)
-    found = []
-    for proto in ("tcp", "tcp6", "udp", "udp6"):
-        for line in Path(f"/proc/net/{proto}").read_text().splitlines()[1:]:
-            fields = line.split()
-            inode, state = int(fields[9]), fields[3]
-            if inode in owner and (state == "0A" or proto.startswith("udp")):  # 0A: LISTEN
-                address, port = _address(fields[1])
-                found.append((proto, address, port, owner[inode]))
-    return found
-
-
-def _address(text: str) -> tuple[str, int]:
-    """/proc/net's ``0100007F:1F90`` as ``('127.0.0.1', 8080)`` (its words are little-endian)."""
-    hex_address, hex_port = text.split(":")
-    raw = bytes.fromhex(hex_address)
-    raw = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
-    family = socket.AF_INET if len(raw) == 4 else socket.AF_INET6
-    return socket.inet_ntop(family, raw), int(hex_port, 16)
-
-
-def _name(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")[0].decode()[-40:]
-    except OSError:
-        return "?"
-
-
-def _loopback(address: str) -> bool:
-    ip = ipaddress.ip_address(address)
-    if isinstance(ip, ipaddress.IPv6Address) and ip.ipv4_mapped is not None:
-        ip = ip.ipv4_mapped  # ::ffff:127.0.0.1, an IPv6 socket bound to IPv4 loopback
-    return ip.is_loopback
+    end(pids.seen)
 
 
 def test_address_parsing_and_loopback():
-    assert _address("0100007F:1F90") == ("127.0.0.1", 8080)
-    assert _address("00000000:0050") == ("0.0.0.0", 80)
+    assert parse_address("0100007F:1F90") == ("127.0.0.1", 8080)
+    assert parse_address("00000000:0050") == ("0.0.0.0", 80)
     mapped = "0000000000000000FFFF00000100007F:0050"
-    assert _address(mapped) == ("::ffff:127.0.0.1", 80)
-    assert _loopback("::ffff:127.0.0.1") and _loopback("::1") and _loopback("127.0.0.1")
-    assert not _loopback("::") and not _loopback("0.0.0.0") and not _loopback("192.0.2.2")
+    assert parse_address(mapped) == ("::ffff:127.0.0.1", 80)
+    assert is_loopback("::ffff:127.0.0.1") and is_loopback("::1") and is_loopback("127.0.0.1")
+    assert not is_loopback("::") and not is_loopback("0.0.0.0") and not is_loopback("192.0.2.2")
 
 
 def test_the_local_ray_instance_listens_on_loopback_only(ray_pids, monkeypatch):
@@ -245,15 +145,15 @@ def test_the_local_ray_instance_listens_on_loopback_only(ray_pids, monkeypatch):
         # a task, so that a worker and its port exist too
         assert ray.get(ray.remote(num_cpus=1)(lambda: 1).remote()) == 1
         ray_pids.snapshot()
-        found = _sockets([os.getpid(), *ray_pids.seen])
-        names = {pid: _name(pid) for *_, pid in found}
+        found = sockets([os.getpid(), *ray_pids.seen])
+        names = {pid: command(pid) for *_, pid in found}
     finally:
         ray_pids.snapshot()
         executor.shutdown()
         reset_auth_token_state()
     print("\n".join(f"{p} {a}:{n} {names[pid]} ({pid})" for p, a, n, pid in sorted(found)))
     assert len({pid for *_, pid in found}) >= 3  # the GCS, the raylet, a worker at least
-    open_ = [f"{p} {a}:{n} ({names[pid]})" for p, a, n, pid in found if not _loopback(a)]
+    open_ = [f"{p} {a}:{n} ({names[pid]})" for p, a, n, pid in found if not is_loopback(a)]
     assert not open_, f"beyond loopback: {open_}"
 
 
