@@ -213,7 +213,8 @@ def test_a_driver_without_the_right_token_gets_one_line_and_exit_2(tmp_path, mon
 
 def test_a_cluster_without_authentication_is_joined_with_a_warning(tmp_path, monkeypatch, ray_pids):
     ray = pytest.importorskip("ray")
-    from robench.study.ray_connect import join_cluster, unauthenticated_warning
+    from robench.study.executors import RayExecutor
+    from robench.study.ray_connect import unauthenticated_warning
 
     cluster = _head(tmp_path, monkeypatch, token=False)  # RAY_AUTH_MODE=disabled here too
     address = cluster.address
@@ -221,13 +222,18 @@ def test_a_cluster_without_authentication_is_joined_with_a_warning(tmp_path, mon
         # a driver that keeps token authentication on is refused, on one line
         env = {**_without_tokens(tmp_path / "home"), "RAY_AUTH_TOKEN": "3" * 64}
         _, stderr = _robench_run(tmp_path, address, env).communicate(timeout=120)
-        # one that turned it off (as this process has) gets in, warned
-        notes = join_cluster(ray, address)
-        ray.shutdown()
+        # one that turned it off (as this process has) gets in, warned once: a later wave of
+        # retries joins again without repeating it
+        executor = RayExecutor(address)
+        notes = executor.connect()
+        executor.shutdown()
+        again = executor.connect()
+        executor.shutdown()
     finally:
         ray_pids.snapshot()
         cluster.shutdown()
     print(stderr)
     assert len(stderr.splitlines()) == 1 and "the cluster runs without token" in stderr, stderr
-    assert notes == [unauthenticated_warning(address)]
+    assert notes == [unauthenticated_warning(address)] and again == []
+    assert not ray.is_initialized()
     assert SECURITY_DOC in notes[0] and "RAY_AUTH_MODE=disabled" in notes[0]

@@ -361,13 +361,15 @@ class RayExecutor:
         self.address = address
         self.workers = workers
         self._connected_here = False  # this executor started or joined Ray: it shuts it down
+        self._told: set[str] = set()  # warnings already returned: each is given once
 
     def connect(self) -> list[str]:
         """Start the local instance or join the cluster now, unless this process is connected
         already; the run does it otherwise. Call it first to fail before anything runs.
 
         Returns:
-            Warning lines for the user (a cluster that runs without token authentication).
+            Warning lines for the user (a cluster that runs without token authentication),
+            each once: a later wave of retries that joins again does not repeat them.
 
         Raises:
             RayConnectError: The cluster refused this driver (its line says what to set) or
@@ -382,6 +384,8 @@ class RayExecutor:
         else:
             notes = start_local(self.ray, self.workers or os.cpu_count() or 1)
         self._connected_here = True
+        notes = [note for note in notes if note not in self._told]
+        self._told.update(notes)
         return notes
 
     def run(
