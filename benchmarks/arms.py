@@ -99,7 +99,7 @@ def _ess_per_update(report, task: str, seeds: set[int] | None = None) -> dict[tu
         curve = pd.read_csv(Path(r.path) / "curve.csv")
         if "ess" not in curve or "episodes" not in curve:
             continue
-        rounds = curve["episodes"].diff().fillna(curve["episodes"]).to_numpy(float)
+        rounds = curve["episodes"].to_numpy(float)  # the iteration's own episodes
         out.setdefault((r.method, r.train_k), []).append(float(np.mean(curve["ess"] * rounds)))
     return {key: float(np.mean(v)) for key, v in out.items()}
 
