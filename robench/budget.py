@@ -39,7 +39,7 @@ class Budget:
         if self.unit not in UNITS:
             raise ValueError(f"budget: unit must be one of {', '.join(UNITS)}, got {self.unit!r}")
         if isinstance(self.amount, bool) or int(self.amount) != self.amount or self.amount <= 0:
-            raise ValueError(f"budget.{self.unit}: must be > 0 and whole, got {self.amount}")
+            raise ValueError(f"budget.{self.unit}: must be a whole number > 0, got {self.amount}")
         object.__setattr__(self, "amount", int(self.amount))
 
     @classmethod
@@ -59,7 +59,7 @@ class Budget:
         if isinstance(amount, float) and amount.is_integer():
             amount = int(amount)
         if not isinstance(amount, int) or isinstance(amount, bool):
-            raise ValueError(f"budget.{unit}: must be > 0 and whole, got {amount!r}")
+            raise ValueError(f"budget.{unit}: must be a whole number > 0, got {amount!r}")
         return cls(unit, amount)
 
     def to_dict(self) -> dict[str, int]:

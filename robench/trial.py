@@ -7,6 +7,7 @@ spec always lands in the same place and a changed one never overwrites another's
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -29,7 +30,15 @@ from robench.record import record_text
 from robench.task import IN_RANGE
 from robench.versions import CORE_VERSION, Versions
 
-__all__ = ["EvalConfig", "TrialResult", "TrialSpec", "provenance", "run_trial", "write_atomic"]
+__all__ = [
+    "EvalConfig",
+    "TrialResult",
+    "TrialSpec",
+    "folder_problem",
+    "provenance",
+    "run_trial",
+    "write_atomic",
+]
 
 # The metrics every trial.json summarises (the paper's tables), from eval.csv.
 SUMMARY_KS = (0, 1, 21)
@@ -523,6 +532,41 @@ def write_atomic(path: Path, data: bytes | str) -> None:
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
+
+
+def folder_problem(path: str | Path) -> str | None:
+    """Why files cannot be written into the folder ``path`` (created if missing), as a phrase
+    such as ``"afile is a file, not a folder"``; None when they can. It tries: a folder it had
+    to create for the test, and the file it wrote there, are removed again, so that the check
+    leaves nothing behind. Run before any training, so that a bad path costs no trial
+    (issue 37: these were tracebacks, one after the trial had trained)."""
+    import tempfile
+
+    path = Path(path)
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing.exists() and not existing.is_dir():
+        return f"{existing} is a file, not a folder"
+    created: list[Path] = []
+    what, where = "create", path
+    try:
+        for folder in reversed([path, *path.parents]):
+            if not folder.exists():
+                where = folder
+                folder.mkdir()
+                created.append(folder)
+        what, where = "write in", path
+        fd, probe = tempfile.mkstemp(prefix=".robench-write-test", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return f"cannot {what} {where} ({exc.strerror or type(exc).__name__})"
+    finally:
+        for folder in reversed(created):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+    return None
 
 
 def write_trial(result: TrialResult, out_dir: str | Path) -> Path:

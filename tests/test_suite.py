@@ -52,7 +52,11 @@ MALFORMED = [
     (GOOD.replace("seeds: [2, 4]", "seeds: 2...12"), "seeds", "range like '2..12:2'"),
     (GOOD.replace("seeds: [2, 4]", "seeds: 12..2"), "seeds", "is empty"),
     (GOOD.replace("seeds: [2, 4]", "seeds: [2, 2]"), "seeds", "repeat"),
-    (GOOD.replace("{env_steps: 1000}", "{env_steps: -5}"), "budget.env_steps", "greater than 0"),
+    (
+        GOOD.replace("{env_steps: 1000}", "{env_steps: -5}"),
+        "budget.env_steps",
+        "must be a whole number > 0, got -5",
+    ),
     (
         GOOD.replace("{env_steps: 1000}", "{steps: 1000}"),
         "budget: unknown key 'steps'",
@@ -68,7 +72,7 @@ MALFORMED = [
     (
         GOOD + "overrides: [{method: dr-u, budget: {episodes: 0}}]\n",
         "overrides.0.budget.episodes",
-        "greater than 0",
+        "must be a whole number > 0, got 0",
     ),
     (GOOD.replace("epsilon: 0.2", "warmup_fraction: 0.7"), "methods.epopt", "most of the run"),
     (GOOD + "evaluation: {deterministic: maybe}\n", "evaluation", "true or false"),

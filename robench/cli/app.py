@@ -1,7 +1,8 @@
 """The typer app every command registers on, the consoles they render with, and what all of
 them share: the root callback (``--version``), ``_fail`` (a user error as one red line and exit
-code 2), ``_load`` (a suite argument to a Suite or such an error), SIGTERM as Ctrl-C
-(``_StopOnTerm``) and ``main``, the console script."""
+code 2), ``_check_folder`` (an output folder that cannot be written, as such an error),
+``_load`` (a suite argument to a Suite or such an error), SIGTERM as Ctrl-C (``_StopOnTerm``)
+and ``main``, the console script."""
 
 from __future__ import annotations
 
@@ -171,6 +172,16 @@ def _fail(message: str, code: int = 2) -> None:
     # escaped: a message quotes the user's input, and "[b'x']" or "[datetime…]" is markup to rich
     err_console.print(f"[bold red]error:[/] {escape(message)}", highlight=False)
     raise typer.Exit(code)
+
+
+def _check_folder(flag: str, given: Path, folder: Path | None = None) -> None:
+    """Fail with one line when files cannot be written into ``folder`` (``given`` itself by
+    default), which the user named with ``flag``; before anything trains."""
+    from robench.trial import folder_problem
+
+    problem = folder_problem(given if folder is None else folder)
+    if problem is not None:
+        _fail(f"{flag} {given}: {problem}; name a folder you can write to (created if missing)")
 
 
 def _load(suite_path: Path, only: str | None = None, *, run_plugins: bool = True):

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import typer
 
-from robench.cli.app import _fail, app, console, err_console
+from robench.cli.app import _check_folder, _fail, app, console, err_console
 from robench.words import plural
 
 
@@ -85,6 +85,13 @@ def report_command(
         _fail(f"--k: expected numbers separated by commas, got {k!r}")
     if any(x < 0 for x in ks):
         _fail(f"--k: k must be >= 0, got {k}")
+    if out is not None:
+        _check_folder("--out", out)
+    if html is not None:
+        if html.is_dir():
+            page = html / "report.html"
+            _fail(f"--html {html}: a folder, not a file; name the page, e.g. {page}")
+        _check_folder("--html", html, html.parent)
     try:
         references = parse_reference_options(ref)
         report = build_report(

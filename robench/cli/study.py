@@ -9,7 +9,16 @@ from pathlib import Path
 
 import typer
 
-from robench.cli.app import _fail, _load, _StopOnTerm, _Terminated, app, console, err_console
+from robench.cli.app import (
+    _check_folder,
+    _fail,
+    _load,
+    _StopOnTerm,
+    _Terminated,
+    app,
+    console,
+    err_console,
+)
 from robench.words import plural
 
 
@@ -369,6 +378,7 @@ def run_command(
     s = _load(suite)
     try:
         filters = parse_only(_joined(only)) if only else None
+        selected = s.only(filters) if filters else s
     except SuiteError as exc:
         _fail(str(exc))
     from robench.study.runner import environment_note
@@ -377,7 +387,7 @@ def run_command(
     if note:
         err_console.print(f"[yellow]warning:[/] {note}", highlight=False, soft_wrap=True)
     if dry_run:
-        _print_trials(s.only(filters) if filters else s, results)
+        _print_trials(selected, results)
         return
     if workers is not None and workers < 1:
         _fail(f"--workers must be >= 1, got {workers}")
@@ -387,13 +397,16 @@ def run_command(
         _fail(f"--checkpoint-every must be >= 0 seconds, got {checkpoint_every}")
     if not log_every >= 0:
         _fail(f"--log-every must be >= 0 seconds, got {log_every}")
+    logdir = tensorboard
+    if logdir is None and s.model.tensorboard:
+        logdir = results / s.model.tensorboard
+    _check_folder("--results", results, results / s.name)
+    if logdir is not None:
+        _check_folder("--tensorboard", logdir)
     try:
         ex = make_executor(executor.value, workers, address)
     except (ValueError, RuntimeError) as exc:
         _fail(str(exc))
-    logdir = tensorboard
-    if logdir is None and s.model.tensorboard:
-        logdir = results / s.model.tensorboard
     try:
         with _StopOnTerm(), suite_progress(console, quiet, log_every) as progress:
             events = progress

@@ -7,15 +7,22 @@ from pathlib import Path
 
 import typer
 
-from robench.cli.app import _fail, app, console
+from robench.cli.app import _check_folder, _fail, app, console
 
 
 @app.command("train")
 def train_command(
     method: str = typer.Option(..., "--method", "-m", help="Method name (`robench list methods`)."),
     task: str = typer.Option(..., "--task", "-t", help="Task name (`robench list tasks`)."),
-    seed: int = typer.Option(..., "--seed", "-s", help="Seed of the trial (paper: 2, 4, ..., 12)."),
-    steps: int = typer.Option(..., "--steps", "-n", help="Training budget in env steps sampled."),
+    # a default, as every other seed option of robench has one (issue 37); 2: the paper's first
+    seed: int = typer.Option(2, "--seed", "-s", help="Seed of the trial (paper: 2, 4, ..., 12)."),
+    steps: int = typer.Option(
+        ...,
+        "--steps",
+        "-n",
+        help="Training budget in env steps sampled (the last iteration "
+        "runs whole, so a trial may take a little more).",
+    ),
     out: Path = typer.Option(..., "--out", "-o", help="Folder for the trial's files."),
     k: float | None = typer.Option(
         None, "--k", help="Preference degree k of a UOR method (E_k: worst of k+1 envs)."
@@ -37,6 +44,8 @@ def train_command(
     from robench.method import make_method
     from robench.trial import EvalConfig, TrialSpec, run_trial, write_trial
 
+    if steps <= 0:  # before the spec, whose message would name the suite's key, not the flag
+        _fail(f"--steps: must be a whole number > 0, got {steps}")
     method_config: dict = {}
     if k is not None:
         if make_method(method).k is None:
@@ -55,8 +64,7 @@ def train_command(
         spec.resolve()
     except ValueError as exc:
         _fail(str(exc))
-    if steps <= 0:
-        _fail(f"--steps must be > 0, got {steps}")
+    _check_folder("--out", out)
     with TrainProgress(console, spec.budget, f"{method} on {task}, seed {seed}") as progress:
         result = run_trial(spec, callback=progress.update)
         progress.evaluating()

@@ -115,7 +115,10 @@ class BudgetSection(_Strict):
     @field_validator("env_steps", "iterations", "episodes", mode="before")
     @classmethod
     def _whole_number(cls, v: Any) -> Any:
-        return _whole(v)
+        v = _whole(v)
+        if v is not None and v <= 0:  # the words of Budget and `train --steps`, not pydantic's
+            raise ValueError(f"must be a whole number > 0, got {v}")
+        return v
 
     def to_budget(self, where: str):
         from robench.budget import Budget
@@ -244,18 +247,61 @@ class Suite:
         return totals
 
     def only(self, filters: dict[str, list[str]]) -> Suite:
-        """The trials matching every ``field=value`` filter (method, task, seed, k)."""
+        """The trials matching every ``field=value`` filter (method, task, seed, k).
 
-        def keep(t: TrialSpec) -> bool:
-            values = {
+        Raises:
+            SuiteError: a value that no trial has, or no trial that has them all (a filter
+                that selects nothing is a typo far more often than a wish to run nothing,
+                issue 37); the message names the value the suite lacks, with the closest it
+                has, or says that only the combination is empty.
+        """
+
+        def values(t: TrialSpec) -> dict[str, str]:
+            return {
                 "method": t.method,
                 "task": t.task,
                 "seed": str(t.seed),
                 "k": "" if t.k is None else f"{t.k:g}",
             }
-            return all(values[f] in allowed for f, allowed in filters.items())
 
-        return dataclasses.replace(self, trials=[t for t in self.trials if keep(t)])
+        rows = [values(t) for t in self.trials]
+        kept = [
+            t
+            for t, row in zip(self.trials, rows, strict=True)
+            if all(row[f] in allowed for f, allowed in filters.items())
+        ]
+        problem = self._unmatched(filters, rows, bool(kept))
+        if problem is not None:
+            raise SuiteError(problem)
+        return dataclasses.replace(self, trials=kept)
+
+    def _unmatched(
+        self, filters: dict[str, list[str]], rows: list[dict[str, str]], any_kept: bool
+    ) -> str | None:
+        """Why ``filters`` hold a value that no trial of this suite has (one of several
+        values is a typo as well), or select no trial at all; None when neither."""
+        if not rows:
+            return None
+        given = ",".join(f"{f}={v}" for f, vs in filters.items() for v in vs)
+        for f, allowed in filters.items():
+            held = sorted({r[f] for r in rows if r[f]}, key=lambda v: (len(v), v))
+            if not held:
+                return (
+                    f"--only {given}: no trial of suite {self.name!r} has a {f} "
+                    "(only UOR methods take k); drop that field"
+                )
+            for v in allowed:
+                if v not in held:
+                    hint = did_you_mean(v, held)
+                    if "did you mean" not in hint:
+                        hint = f"; it has {', '.join(held)}"
+                    return f"--only {given}: suite {self.name!r} has no {f} {v!r}{hint}"
+        if any_kept:
+            return None
+        return (
+            f"--only {given}: every value is in suite {self.name!r}, but no trial has them "
+            "together; `robench check` lists its trials"
+        )
 
 
 ONLY_FIELDS = ("method", "task", "seed", "k")
@@ -495,14 +541,31 @@ def build_suite(
     return Suite(model.name, path, model, trials, references, infos, unchecked)
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _ks(name: str, base, ks: Any, where: str) -> list:
     """The k values of one method as a list (``[None]`` for a method without k), checked."""
     if not base.uses_k:
         return [None]
+    given = ks
     ks = [base.config.k] if ks is None else ks
     ks = ks if isinstance(ks, list) else [ks]
     if not ks or not all(isinstance(k, (int, float)) and not isinstance(k, bool) for k in ks):
-        raise SuiteError(f"{where}: must be a number or a list of numbers, got {short(ks)}")
+        # say what was written, not the list it was wrapped in (issue 37: `k: "1"` read
+        # "got ['1']"), and that a quoted number is a string
+        quoted = [k for k in ks if isinstance(k, str) and _is_number(k)]
+        hint = ""
+        if quoted:
+            hint = f" (a quoted number is a string: write {quoted[0][:20]} without quotes)"
+        raise SuiteError(
+            f"{where}: must be a number or a list of numbers, got {short(given)}{hint}"
+        )
     if len(set(ks)) != len(ks):
         raise SuiteError(f"{where}: repeats a value: {short(ks)}")
     return ks
