@@ -144,12 +144,27 @@ def test_stale_trials_are_warned_about_and_retrained_on_request(tmp_path):
         again.output.split()
     )
     report = build_report(results, "tiny")
-    assert any("2 sets of declared versions" in n for n in report.notes), report.notes
+    assert (
+        "1 finished trial ran under other declared versions than this checkout's for its "
+        "method and task (dr-g on inverted-pendulum: core v7, method v0, task v0, now core v0, "
+        "method v0, task v0); `robench run --rerun-stale` retrains them."
+    ) in report.notes, report.notes
     stale = runner.invoke(
         app, ["run", str(path), "--results", str(results), "--workers", "1", "--rerun-stale"]
     )
     assert stale.exit_code == 0 and "1 trained" in stale.output
     assert not any("declared versions" in n for n in build_report(results, "tiny").notes)
+
+
+def test_a_fresh_store_of_methods_at_different_versions_is_not_stale(tmp_path):
+    """DB-UOR is at method version 1, DR-G at 0: both current, so nothing is said (issue 37:
+    the report said the trials "ran under 2 sets of declared versions")."""
+    data = {**TINY, "methods": {**TINY["methods"], "db-uor": {"k": [1], "blocks": 4}}}
+    suite = build_suite(data)
+    run_suite(suite, tmp_path, LocalExecutor(1), only={"seed": ["2"]})
+    recorded = set(load_trials(tmp_path, "tiny")["versions"])
+    assert recorded == {"core v0, method v0, task v0", "core v0, method v1, task v0"}
+    assert not any("declared versions" in n for n in build_report(tmp_path, "tiny").notes)
 
 
 def test_second_run_of_a_suite_is_refused_and_readers_never_see_half_a_trial(tmp_path):

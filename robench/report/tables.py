@@ -129,15 +129,58 @@ def _planned(root: Path, suite: str, trials: pd.DataFrame) -> tuple[pd.DataFrame
                 "`robench run` trains them again."
             )
         if "versions" in listed:
-            done = listed[listed["status"] == "done"]
-            versions = done["versions"].fillna("unknown versions").unique()
-            if len(versions) > 1:
-                notes.append(
-                    f"the finished trials ran under {len(versions)} sets of declared versions "
-                    f"({'; '.join(sorted(map(str, versions)))}); `robench run --rerun-stale` "
-                    "retrains those whose versions are not the current ones."
-                )
+            note = _stale_note(listed[listed["status"] == "done"], manifest)
+            if note:
+                notes.append(note)
     return planned, notes
+
+
+def _current_versions(spec: dict[str, Any]) -> str | None:
+    """The declared versions a trial's spec runs under in this checkout, described as the
+    store describes a record's; None when that cannot be known without running code (a
+    method or task that only a plugin provides: a report never runs a plugin)."""
+    from robench.api import make_task
+    from robench.method import make_method
+    from robench.versions import CORE_VERSION, Versions
+
+    try:
+        method = make_method(spec["method"], spec.get("method_config") or {})
+        task = make_task(spec["task"])
+    except Exception:  # unknown here (a plugin's name) or no longer valid
+        return None
+    return Versions(CORE_VERSION, int(type(method).version), int(task.version)).describe()
+
+
+def _stale_note(done: pd.DataFrame, manifest: dict[str, Any] | None) -> str | None:
+    """The finished trials whose declared versions are not the current ones for their method
+    and task, or unknown, with what they ran under; None when there are none. Versions that
+    differ between methods are no news (issue 37: a fresh store of UOR at method version 1
+    beside baselines at 0 was said to mix two sets): only a trial `robench run --rerun-stale`
+    would retrain is."""
+    if manifest is None:
+        return None
+    stale: dict[tuple[str, str], list[str]] = {}
+    for r in done.itertuples():
+        spec = manifest["trials"].get(r.trial_id)
+        current = None if spec is None else _current_versions(spec)
+        if current is None:
+            continue
+        recorded = r.versions if isinstance(r.versions, str) else None
+        if recorded != current:
+            key = (recorded or "unknown versions", current)
+            stale.setdefault(key, []).append(f"{spec['method']} on {spec['task']}")
+    if not stale:
+        return None
+    n = sum(len(v) for v in stale.values())
+    groups = [
+        f"{', '.join(dict.fromkeys(who))}: {was}, now {now}"
+        for (was, now), who in sorted(stale.items())
+    ]
+    return (
+        f"{plural(n, 'finished trial')} ran under other declared versions than this "
+        f"checkout's for {'its' if n == 1 else 'their'} method and task ({'; '.join(groups)}); "
+        "`robench run --rerun-stale` retrains them."
+    )
 
 
 def trial_scores(
