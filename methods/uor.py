@@ -287,13 +287,11 @@ class DFUOR(Method):
         from robench.params import DriftingStream
 
         c = self.config
+        stream = f"a parameter stream at correlation {c.correlation:g}"
+        if c.n2 == 1:  # "100 clusters × 1 consecutive episodes" was no English (issue 37)
+            return [f"{c.n1} clusters of one episode each, in turn from {stream}"]
         spread = DriftingStream.within_window_spread(c.correlation, c.n2)
-        within = (
-            "one episode per cluster"
-            if c.n2 == 1
-            else f"spread within a cluster ≈ {spread:.2f} of D's std"
-        )
         return [
-            f"{c.n1} clusters × {c.n2} consecutive episodes of a parameter stream at "
-            f"correlation {c.correlation:g} ({within})"
+            f"{c.n1} clusters of {c.n2} consecutive episodes each, from {stream} (spread "
+            f"within a cluster ≈ {spread:.2f} of D's std)"
         ]

@@ -215,21 +215,34 @@ class MujocoTask(Task):
 _WARNED: set[str] = set()
 
 
+KNOWN_WARNINGS = ("'settotalmass' is deprecated",)
+"""MuJoCo warnings about Gymnasium's own XML that robench knows and that need nothing of the
+user: logged at DEBUG, not shown. Half Cheetah's v5 XML sets its total mass with the
+``settotalmass`` compiler attribute, which MuJoCo 4 deprecates; calling ``mj_setTotalmass``
+instead might move Half Cheetah's numbers in round-off, and no golden file covers Half Cheetah
+to prove it would not, so the XML stays as Gymnasium ships it (issue 37)."""
+
+
 def route_mujoco_warnings() -> None:
-    """Print each MuJoCo warning once per process, on stderr, instead of at every compile.
+    """Log each MuJoCo warning once per process (logger ``robench.mujoco``) instead of
+    printing it at every compile: a known one (:data:`KNOWN_WARNINGS`) at DEBUG, any other at
+    WARNING, which Python shows on stderr when no logging is set up.
 
     MuJoCo 4 warns that Half Cheetah's v5 XML uses the deprecated ``settotalmass`` each time
-    the model is compiled: hundreds of identical lines in a study's log. A warning handler
-    changes no number (MuJoCo's physics and its ``data.warning`` counters are untouched); it
-    only decides what is printed."""
-    import sys
+    the model is compiled: hundreds of identical lines in a study's log, and one amid the
+    lines of ``robench check -w``. A warning handler changes no number (MuJoCo's physics and
+    its ``data.warning`` counters are untouched); it only decides what is said."""
+    import logging
 
     import mujoco
+
+    log = logging.getLogger("robench.mujoco")
 
     def once(message: str) -> None:
         if message not in _WARNED:
             _WARNED.add(message)
-            sys.stderr.write(f"MuJoCo warning (shown once): {message}\n")
+            known = any(text in message for text in KNOWN_WARNINGS)
+            log.log(logging.DEBUG if known else logging.WARNING, "MuJoCo warning: %s", message)
 
     if mujoco.get_mju_user_warning() is None:
         mujoco.set_mju_user_warning(once)

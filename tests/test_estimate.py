@@ -138,3 +138,73 @@ def test_calibrations_are_shared_across_learning_rates_but_not_minibatch_sizes()
     full = est.cost_settings(spec(steps_per_iteration=0, minibatch_size=0))
     assert full["minibatch_size"] == 4096  # a full batch, capped at the calibration's
     assert est.cost_settings(spec(n_epochs=3))["n_epochs"] == 3
+
+
+def _big_suite(tmp_path, seeds: int):
+    suite = tmp_path / "big.yaml"
+    suite.write_text(
+        json.dumps(
+            {
+                "name": "big",
+                "tasks": ["hopper"],
+                "methods": {"dr-g": {}, "mrpo": {}},
+                "seeds": list(range(seeds)),
+                "budget": {"env_steps": 50_000},
+                "ppo": {"defaults": {"n_minibatches": 4}},
+                "overrides": [{"method": "mrpo", "ppo": {"n_minibatches": 32}}],
+                "evaluation": {"test_size": 5, "grid_cells": 0},
+            }
+        )
+    )
+    return suite
+
+
+def _fake_calibrate(monkeypatch):
+    def calibrate(task, ppo, *, refresh=False, measure=None, on_measure=None):
+        if on_measure is not None:
+            on_measure(task)
+        return est.Calibration(task, 1000.0, 5000.0, "2026-12-15T00:00:00Z", 1.0), True
+
+    monkeypatch.setattr(est, "calibrate", calibrate)
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+
+
+def test_check_of_a_large_suite_leads_with_the_summary_and_the_estimate(tmp_path, monkeypatch):
+    """Issue 37: `check suites/paper.yaml -w 2 -w 64` printed 360 trial rows before the
+    estimate, said "calibrating …" twice for a task at two PPO settings, and its figure twice."""
+    _fake_calibrate(monkeypatch)
+    result = CliRunner().invoke(
+        app,
+        ["check", str(_big_suite(tmp_path, 30)), "-w", "2", "-w", "64"],
+        env={"COLUMNS": "300"},
+    )
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    calibrating = [ln for ln in lines if ln.startswith("calibrating")]
+    assert len(calibrating) == len(set(calibrating)) == 2, calibrating
+    assert all("at minibatch_size" in ln for ln in calibrating)
+    rest = [ln for ln in lines if not ln.startswith("calibrating")]
+    assert rest[0].startswith("60 trials; budget in all: 3,000,000 env steps")
+    assert rest[0].endswith("; `--trials` lists them")
+    # each trial 50,000 / 1000 + 5 · 1000 / 5000 = 51 s; 30 rounds of two here: 26 min
+    assert rest[1] == (
+        "estimated wall time: ≈ 26 min on 2 workers here, ≈ 51 s on 64 workers of a cluster "
+        "(this machine has 2 cores)"
+    )
+    assert not any(ln.split()[1:3] == ["dr-g", "hopper"] for ln in rest if ln.split())
+    alone = CliRunner().invoke(
+        app, ["check", str(_big_suite(tmp_path, 30)), "-w", "64"], env={"COLUMNS": "300"}
+    )
+    assert "≈ 51 s on 64 workers of a cluster (≈ 26 min here, on 2 cores)" in alone.output
+    listed = CliRunner().invoke(
+        app, ["check", str(_big_suite(tmp_path, 30)), "--trials"], env={"COLUMNS": "300"}
+    )
+    assert listed.output.startswith("suite big: 60 trials")
+
+
+def test_check_of_a_small_suite_still_lists_its_trials(tmp_path):
+    result = CliRunner().invoke(
+        app, ["check", str(_big_suite(tmp_path, 3))], env={"COLUMNS": "300"}
+    )
+    assert result.output.startswith("suite big: 6 trials")
+    assert "--trials` lists them" not in result.output

@@ -202,18 +202,39 @@ def test_distributions_are_the_papers():
         assert t.space.contains(x).all()
 
 
-def test_a_mujoco_warning_is_printed_once_per_process(capfd):
+def test_a_known_mujoco_warning_is_logged_once_and_not_shown(capfd, caplog):
     """Half Cheetah's v5 XML uses the deprecated settotalmass, which MuJoCo 4 warns about at
-    every compile: robench prints it once, and the model is the one MuJoCo compiles."""
+    every compile: robench logs it once at DEBUG and shows it to no one (issue 37: it came amid
+    `robench check -w`'s lines), and the model is the one MuJoCo compiles."""
+    import logging
+
     import mujoco
     import numpy as np
     from robench.tasks import mujoco as tasks_mujoco
 
     task = robench.make_task("half-cheetah")
     tasks_mujoco._WARNED.clear()
-    envs = [task.make_unwrapped() for _ in range(3)]
+    with caplog.at_level(logging.DEBUG, logger="robench.mujoco"):
+        envs = [task.make_unwrapped() for _ in range(3)]
     err = capfd.readouterr().err
-    assert err.count("settotalmass") == 1, err
+    assert "settotalmass" not in err, err
+    logged = [r for r in caplog.records if "settotalmass" in r.getMessage()]
+    assert [r.levelno for r in logged] == [logging.DEBUG]
     assert mujoco.get_mju_user_warning() is not None
     plain = mujoco.MjModel.from_xml_path(envs[0].fullpath)  # the warning handler changes no mass
     np.testing.assert_array_equal(envs[0]._nominal["body_mass"], plain.body_mass)
+
+
+def test_any_other_mujoco_warning_is_still_shown_once(caplog):
+    import logging
+
+    import mujoco
+    from robench.tasks import mujoco as tasks_mujoco
+
+    robench.make_task("hopper").make_unwrapped()  # installs the handler
+    tasks_mujoco._WARNED.discard("a new warning")
+    with caplog.at_level(logging.DEBUG, logger="robench.mujoco"):
+        for _ in range(3):
+            mujoco.get_mju_user_warning()("a new warning")
+    shown = [r for r in caplog.records if "a new warning" in r.getMessage()]
+    assert [r.levelno for r in shown] == [logging.WARNING]

@@ -39,6 +39,12 @@ def _budget_text(budget) -> str:
     return f"{_compact(budget.amount)} {unit}"
 
 
+LIST_TRIALS_UP_TO = 50
+"""``robench check`` lists the trials of a suite this small unless told otherwise; a larger one
+(the paper's 360) would push what the reader asked for, the summary and the estimate, off the
+screen (issue 37)."""
+
+
 def _print_trials(suite, results: Path | None = None) -> None:
     """The suite's trials, one row each, fitted to the console's width."""
     from robench.report.render import print_fitted
@@ -71,7 +77,12 @@ def check_command(
     only: list[str] | None = typer.Option(
         None, help="Filter: method=…,task=…,seed=…,k=… (repeat a field, or the option)."
     ),
-    trials: bool = typer.Option(True, "--trials/--no-trials", help="List every trial."),
+    trials: bool | None = typer.Option(
+        None,
+        "--trials/--no-trials",
+        help=f"List every trial (default: when the suite has at most {LIST_TRIALS_UP_TO}).",
+        show_default=False,
+    ),
     workers: list[int] | None = typer.Option(
         None,
         "--workers",
@@ -111,9 +122,28 @@ def check_command(
     for kind, names in s.unchecked.items():
         for name in names:
             console.print(f"{kind[:-1]} {name}: provided by a plugin, not checked", highlight=False)
+    if trials is None:
+        trials = len(s.trials) <= LIST_TRIALS_UP_TO
     if trials:
         _print_trials(s)
     rows = iteration_rows(s)
+    # the summary and the estimate first, then the detail behind them
+    totals = s.budget_totals()
+    steps = sum(r.total_env_steps * _seeds_times_ks(s, r) for r in rows)
+    episodes = sum(r.total_episodes * _seeds_times_ks(s, r) for r in rows)
+    line = f"{len(s.trials)} trials; budget in all: " + ", ".join(
+        f"{v:,} {k.replace('_', ' ')}" for k, v in totals.items()
+    )
+    if set(totals) == {"env_steps"}:
+        line += f" (≈ {episodes:,} episodes at full length)"
+    else:
+        line += f" (≈ {steps:,} env steps and {episodes:,} episodes at full length)"
+    if not trials:
+        line += "; `--trials` lists them"
+    console.print(line)
+    if workers:
+        for text in _estimate_lines(s, workers, recalibrate):
+            console.print(text, highlight=False)
     _print_iterations(rows)
     console.print(
         "ep/it, steps/it: one iteration with every episode at the step limit; updates: PPO "
@@ -128,42 +158,39 @@ def check_command(
     for (method, note), tasks in tasks_of.items():
         where = "" if set(tasks) == all_tasks else f" ({', '.join(tasks)})"
         console.print(f"  {method}{where}: {note}", highlight=False)
-    totals = s.budget_totals()
-    steps = sum(r.total_env_steps * _seeds_times_ks(s, r) for r in rows)
-    episodes = sum(r.total_episodes * _seeds_times_ks(s, r) for r in rows)
-    line = f"{len(s.trials)} trials; budget in all: " + ", ".join(
-        f"{v:,} {k.replace('_', ' ')}" for k, v in totals.items()
-    )
-    if set(totals) == {"env_steps"}:
-        line += f" (≈ {episodes:,} episodes at full length)"
-    else:
-        line += f" (≈ {steps:,} env steps and {episodes:,} episodes at full length)"
-    console.print(line)
     for text in _test_sets_lines(s):
         console.print(escape(text), highlight=False)
     for w in fairness_warnings(rows):
         err_console.print(f"[yellow]warning:[/] {w}", highlight=False)
-    if workers:
-        for text in _estimate_lines(s, workers, recalibrate):
-            console.print(text, highlight=False)
 
 
 def _estimate_lines(suite, workers: list[int], recalibrate: bool) -> list[str]:
     """The wall-time estimate of ``robench check --workers``."""
     from robench.study.estimate import cache_path, estimate_suite, format_duration
 
-    def calibrating(task: str) -> None:
-        err_console.print(f"calibrating {task} (a short trial, cached afterwards) …")
+    def calibrating(task: str, detail: str) -> None:
+        # a task calibrated at two PPO settings says which, not the same line twice
+        at = f" at {detail}" if detail else ""
+        err_console.print(f"calibrating {task}{at} (a short trial, cached afterwards) …")
 
     est = estimate_suite(suite.trials, refresh=recalibrate, on_calibrate=calibrating)
-    parts = []
+    parts, said_here = [], set()
     for n in workers:
         here = format_duration(est.wall_seconds(n, here=True))
         if n <= est.cores:
             parts.append(f"≈ {here} on {n} worker{'s' * (n > 1)} here")
+            said_here.add(here)
         else:
             cluster = format_duration(est.wall_seconds(n, here=False))
-            parts.append(f"≈ {cluster} on {n} workers ({here} here, {est.cores} cores)")
+            parts.append(f"≈ {cluster} on {n} workers of a cluster")
+    if any(n > est.cores for n in workers):
+        # what this machine can do, said once (it read "4.8 days on 2 workers here, ≈ 3.6 h
+        # on 64 workers (4.8 days here, 2 cores)")
+        here = format_duration(est.wall_seconds(est.cores, here=True))
+        cores = plural(est.cores, "core")
+        parts[-1] += (
+            f" (this machine has {cores})" if here in said_here else f" (≈ {here} here, on {cores})"
+        )
     lines = [f"estimated wall time: {', '.join(parts)}"]
     by_task: dict[str, list] = {}
     for c in est.calibrations:

@@ -263,26 +263,53 @@ def estimate_suite(
     *,
     refresh: bool = False,
     measure: Callable[[str, dict[str, Any]], Calibration] = _measure,
-    on_calibrate: Callable[[str], None] | None = None,
+    on_calibrate: Callable[[str, str], None] | None = None,
 ) -> Estimate:
     """Calibrate each (task, PPO setting) of ``trials`` (from the cache where it can) and
-    estimate each trial's time on one worker. ``on_calibrate(task)`` is called before each
-    measurement (a progress line)."""
+    estimate each trial's time on one worker. ``on_calibrate(task, detail)`` is called before
+    each measurement (a progress line); ``detail`` names the settings that set this
+    calibration apart from the task's others (``"minibatch_size 782"``), "" when the task
+    has one."""
     rates: dict[tuple[str, str], Calibration] = {}
     measured = 0
     seconds = []
-    for spec in trials:
-        ppo = cost_settings(spec)
+    settings = [cost_settings(spec) for spec in trials]
+    details = _details(trials, settings)
+    for spec, ppo in zip(trials, settings, strict=True):
         key = (spec.task, json.dumps(ppo, sort_keys=True))
         if key not in rates:
+            detail = details[key]
             rates[key], now = calibrate(
-                spec.task, ppo, refresh=refresh, measure=measure, on_measure=on_calibrate
+                spec.task,
+                ppo,
+                refresh=refresh,
+                measure=measure,
+                on_measure=None
+                if on_calibrate is None
+                else lambda t, detail=detail: on_calibrate(t, detail),
             )
             measured += now
         cal = rates[key]
         train, evaluation = trial_steps(spec)
         seconds.append(train / cal.train_steps_per_s + evaluation / cal.eval_steps_per_s)
     return Estimate(seconds, list(rates.values()), measured, os.cpu_count() or 1)
+
+
+def _details(trials: Sequence, settings: list[dict[str, Any]]) -> dict[tuple[str, str], str]:
+    """Per (task, settings) key: the settings in which it differs from the task's others."""
+    by_task: dict[str, dict[str, dict[str, Any]]] = {}
+    for spec, ppo in zip(trials, settings, strict=True):
+        by_task.setdefault(spec.task, {})[json.dumps(ppo, sort_keys=True)] = ppo
+    out = {}
+    for task, variants in by_task.items():
+        for text, ppo in variants.items():
+            differ = [
+                name
+                for name in ppo
+                if any(other.get(name) != ppo[name] for other in variants.values())
+            ]
+            out[(task, text)] = ", ".join(f"{name} {ppo[name]}" for name in differ)
+    return out
 
 
 def format_duration(seconds: float) -> str:
