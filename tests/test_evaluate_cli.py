@@ -98,7 +98,7 @@ def test_cli_train_writes_the_trial_and_export_matches(tmp_path):
         (["--method", "db-uoor"], "did you mean 'db-uor'"),
         (["--method", "dr-u", "--k", "1"], "has no preference degree"),
         (["--task", "hoper"], "did you mean 'hopper'"),
-        (["--steps", "0"], "must be > 0"),
+        (["--steps", "0"], "--steps: must be a whole number > 0, got 0"),
     ],
 )
 def test_cli_train_rejects_bad_input(tmp_path, args, message):
