@@ -41,6 +41,7 @@ def list_command(
     from rich.markup import escape
 
     from robench.api import catalogue
+    from robench.report.render import print_fitted
 
     if suite is not None:
         _load(suite)  # loads the suite's plugins, so that their names are listed
@@ -53,29 +54,36 @@ def list_command(
         sys.stdout.write(json.dumps(cat, indent=1, default=str) + "\n")
         return
     if "tasks" in cat:
-        table = Table(
-            title="Tasks (uniform: U\\[range], what DR-U, EPOpt and MRPO train on; D: the "
-            "in-range test set's distribution, what DR-G and UOR train on; then the task's other "
-            "test sets)",
-            box=box.SIMPLE_HEAD,
-            pad_edge=False,
-        )
         # D is the in-range test set; every other test set a task names gets a column
         others = list(
             dict.fromkeys(n for t in cat["tasks"] for n in t["test_sets"] if n != "in-range")
         )
-        for col in ("task", "parameter", "range", "D", *others):
-            table.add_column(col, no_wrap=col in ("task", "parameter", "range"))
-        for task in cat["tasks"]:
-            for i, p in enumerate(task["parameters"]):
-                table.add_row(
-                    task["id"] if i == 0 else "",
-                    escape(p["label"]),
-                    escape(f"[{p['low']:g}, {p['high']:g}]"),
-                    escape(p["dist"]),
-                    *(escape(task["test_sets"].get(n, {}).get(p["name"], "")) for n in others),
-                )
-        console.print(table)
+        body = [
+            [
+                task["id"] if i == 0 else "",
+                escape(p["label"]),
+                escape(f"[{p['low']:g}, {p['high']:g}]"),
+                escape(p["dist"]),
+                *(escape(task["test_sets"].get(n, {}).get(p["name"], "")) for n in others),
+            ]
+            for task in cat["tasks"]
+            for i, p in enumerate(task["parameters"])
+        ]
+        # the report's layout: no cell wraps, and columns that do not fit go on in a table
+        # of their own beside the same keys (at 80 columns every cell wrapped over four
+        # lines and a header was cut to "out-of-ra…", issue 37)
+        print_fitted(
+            console,
+            ["task", "parameter", "range", "D", *others],
+            body,
+            "Tasks",
+            keys=2,
+            caption="range: U\\[range] is what DR-U, EPOpt and MRPO train on; D: the in-range "
+            "test set's distribution, what DR-G and UOR train on; then the task's other test "
+            "sets",
+            box=box.SIMPLE_HEAD,
+            pad_edge=False,
+        )
         for task in cat["tasks"]:
             console.print(
                 escape(

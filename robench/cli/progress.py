@@ -22,48 +22,80 @@ def _label(spec, sep: str = " ") -> str:
 
 
 class TrainProgress:
-    """A bar over the budget (env steps, iterations or episodes) with the iteration, mean
-    return, E_k and an ETA."""
+    """``robench train``'s progress: the trial named on a line of its own, then, in a
+    terminal, a bar over the budget (env steps, iterations or episodes) with the amount done,
+    the iteration, mean return, E_k and an ETA, within 80 columns; in a pipe or a file, a
+    plain line at every tenth of the budget instead (a bar there printed one cut line).
+
+    Issue 37: the name, the bar and six columns on one row were cut at 80 columns
+    (``━━ 20… env steps it 5 return 78.0 E1 57.4 0… ETA 0:0…``)."""
 
     def __init__(self, console: Console, budget, title: str) -> None:
-        self.progress = Progress(
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[unit]}"),
-            TextColumn("{task.fields[stats]}"),
-            TimeElapsedColumn(),
-            TextColumn("ETA"),
-            TimeRemainingColumn(),
-            console=console,
-            transient=False,
-        )
-        self.task_id = self.progress.add_task(
-            title, total=budget.amount, unit=budget.unit.replace("_", " "), stats=""
-        )
+        self.console, self.title = console, title
+        self.unit = budget.unit.replace("_", " ")
+        self.amount = budget.amount
+        self.tenths_said = 0
+        self.progress = None
+        if console.is_terminal:
+            self.progress = Progress(
+                BarColumn(bar_width=16),
+                TextColumn("{task.fields[done]}"),
+                TextColumn("{task.fields[stats]}"),
+                TextColumn("ETA"),
+                TimeRemainingColumn(),
+                console=console,
+                transient=False,
+            )
+            self.task_id = self.progress.add_task(
+                title, total=budget.amount, done=self._done(0, budget.amount), stats=""
+            )
+
+    def _done(self, used: float, amount: float) -> str:
+        return f"{_amount(used)}/{_amount(amount)} {self.unit}"
 
     def __enter__(self) -> TrainProgress:
-        self.progress.start()
+        self.console.print(
+            f"[bold]training {self.title}[/]: {self.amount:,} {self.unit}", highlight=False
+        )
+        if self.progress is not None:
+            self.progress.start()
         return self
 
     def __exit__(self, *exc) -> None:
-        self.progress.stop()
+        if self.progress is not None:
+            self.progress.stop()
 
     def update(self, row: dict[str, Any]) -> None:
         stats = (
             f"it {row['iteration']}  return {row['mean_return']:.1f}  "
             f"E{row['k']:g} {row['e_k']:.1f}"
         )
-        self.progress.update(
-            self.task_id,
-            completed=min(row["budget_used"], row["budget_amount"]),
-            total=row["budget_amount"],
-            unit=row["budget_unit"].replace("_", " "),
-            stats=stats,
-        )
+        used, amount = min(row["budget_used"], row["budget_amount"]), row["budget_amount"]
+        self.unit = row["budget_unit"].replace("_", " ")
+        if self.progress is not None:
+            self.progress.update(
+                self.task_id,
+                completed=used,
+                total=amount,
+                done=self._done(used, amount),
+                stats=stats,
+            )
+            return
+        tenths = int(10 * used / amount) if amount else 10
+        if tenths > self.tenths_said:
+            self.tenths_said = tenths
+            self.console.print(
+                f"  {self._done(row['budget_used'], amount)}  {stats}",
+                highlight=False,
+                markup=False,
+                soft_wrap=True,
+            )
 
     def evaluating(self) -> None:
-        self.progress.update(self.task_id, stats="evaluated on the test set and the grid")
+        if self.progress is not None:
+            self.progress.update(self.task_id, stats="evaluating")
+        else:
+            self.console.print("  evaluating on the test sets and the grid", highlight=False)
 
 
 class SuiteProgress:

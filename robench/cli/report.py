@@ -108,9 +108,9 @@ def report_command(
     if fmt is ReportFormat.rich:
         render_rich(report, console, with_paper=paper, full=full)
         if not full:
+            # within 80 columns (it was 128, issue 37)
             err_console.print(
-                "more: --full adds the per-task IQM with CIs and what each method did in "
-                "training; --out DIR writes everything with the figures",
+                "more: --full (per-task IQM, what each method did); --out DIR (with figures)",
                 highlight=False,
             )
     elif fmt is ReportFormat.md:  # raw text: no wrapping at the terminal's width

@@ -69,15 +69,18 @@ def train_command(
         result = run_trial(spec, callback=progress.update)
         progress.evaluating()
     write_trial(result, out)
+    # a line each, so that no number is cut from its name at 80 columns
     console.print(
-        f"[bold]{result.trial_id}[/]  {result.info['env_steps']} env steps in "
-        f"{result.info['train_seconds']:.0f} s; "
-        + "; ".join(
-            ("test: " if name == "in-range" else f"test {name}: ")
-            + "  ".join(f"{metric} {value:.1f}" for metric, value in summary.items())
-            for name, summary in result.info["test_sets"].items()
-        )
+        f"[bold]{result.trial_id}[/]: {result.info['env_steps']:,} env steps in "
+        f"{result.info['train_seconds']:.0f} s",
+        highlight=False,
     )
+    for name, summary in result.info["test_sets"].items():
+        console.print(
+            ("test: " if name == "in-range" else f"test {name}: ")
+            + "  ".join(f"{metric} {value:.1f}" for metric, value in summary.items()),
+            highlight=False,
+        )
     console.print(f"wrote {out}/ (trial.json, curve.csv, eval.csv, grid.csv, policy.npz)")
 
 

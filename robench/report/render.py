@@ -238,13 +238,13 @@ def print_fitted(
     """Print a table whose cells never wrap, at the console's width: as one table when it
     fits, else split into tables of as many value columns as fit, each repeating the
     ``keys`` leading columns (a wide method × task table becomes one table per few tasks).
-    ``justify``: per column, ``left`` or ``right``."""
+    ``justify``: per column, ``left`` or ``right``. The title and the caption are lines of
+    their own, filled to the console's width: as the table's, they wrapped at the table's
+    width, mid-phrase and over three lines for a one-task table (issue 37)."""
     from rich.table import Table
 
-    def build(columns: list[int], part_title: str, with_caption: bool) -> Table:
-        table = Table(title=part_title, title_justify="left", **table_options)
-        if with_caption and caption:
-            table.caption, table.caption_justify = caption, "left"
+    def build(columns: list[int]) -> Table:
+        table = Table(**table_options)
         for i in [*range(keys), *columns]:
             table.add_column(header[i], no_wrap=True, justify=justify[i] if justify else "left")
         for row in body:
@@ -257,13 +257,16 @@ def print_fitted(
     values = list(range(keys, len(header)))
     groups: list[list[int]] = []
     for j in values:
-        if groups and width(build([*groups[-1], j], title, False)) <= console.width:
+        if groups and width(build([*groups[-1], j])) <= console.width:
             groups[-1].append(j)
         else:
             groups.append([j])
     for n, columns in enumerate(groups):
         part = title if n == 0 else f"{title} (continued)"
-        console.print(build(columns, part, with_caption=n == len(groups) - 1))
+        console.print(part, style="table.title", highlight=False)
+        console.print(build(columns))
+    if caption:
+        console.print(caption, style="table.caption", highlight=False)
 
 
 def render_rich(report: Report, console, with_paper: bool = False, full: bool = True) -> None:
