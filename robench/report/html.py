@@ -85,7 +85,7 @@ def _sections(report: Report, with_paper: bool) -> list[dict]:
         paper = with_paper and name == IN_RANGE
         blocks = [
             {
-                "heading": render._title(metric),
+                "heading": render._title(metric, sub.has_uor),
                 "anchor": _anchor(f"{anchor} {metric}"),
                 "tables": [_table(*render._rows(sub, metric, paper, _bold))],
             }

@@ -106,11 +106,23 @@ def provenance_text(report: Report) -> str | None:
     return text + "."
 
 
-def _title(metric: str) -> str:
+def _title(metric: str, uor: bool = True) -> str:
+    """A metric table's title; ``uor=False`` (no method trained at a k): without the words on
+    which k the UOR methods were trained at (issue 37: a suite without them was told)."""
     if metric in METRIC_TITLES:
-        return METRIC_TITLES[metric]
-    worst_of = float(metric[1:]) + 1
-    return f"{metric}: expected worst of {worst_of:g} environments (UOR at the closest k)"
+        title = METRIC_TITLES[metric]
+    else:
+        worst_of = float(metric[1:]) + 1
+        title = f"{metric}: expected worst of {worst_of:g} environments (UOR at the closest k)"
+    return title if uor else _without_uor(title)
+
+
+def _without_uor(title: str) -> str:
+    """``title`` without its words on the k of UOR methods, for a report that has none."""
+    import re
+
+    title = re.sub(r" \(UOR[^;)]*\)", "", title)  # "(UOR at k = 21)" whole
+    return re.sub(r"\(UOR[^;]*; ", "(", title)  # "(UOR at k = 1; paper Table 2)"
 
 
 def _fmt(x: float) -> str:
@@ -154,12 +166,13 @@ def _rows(report: Report, metric: str, with_paper: bool, bold) -> tuple[list[str
     paper = paper_tables() if with_paper else None
     header = ["method", *[task_label(t) for t in report.tasks]]
     body = []
+    best = {task: report.best_methods(metric, task, same=_fmt) for task in report.tasks}
     for method in report.methods:
         row = [_method_label(report, metric, method)]
         for task in report.tasks:
             cell = report.cell(metric, method, task)
             text = cell_text(cell)
-            if text and report.best(metric, task) == method:
+            if text and method in best[task]:  # every tied best, as the cells read
                 text = bold(text)
             if paper is not None:
                 p = _paper_cell(paper, metric, method, task)
@@ -167,11 +180,16 @@ def _rows(report: Report, metric: str, with_paper: bool, bold) -> tuple[list[str
                     text = f"{text} / paper {p}" if text else f"paper {p}"
             row.append(text)
         body.append(row)
-    if with_paper:
+    published = set() if paper is None else set(paper[paper.metric == metric]["task"])
+    if with_paper and published:  # no row where the paper has no such table (E_21)
         taus = rank_agreement(report, metric)
-        body.append(
-            ["Kendall τ vs paper", *[f"{taus[t]:+.2f}" if t in taus else "" for t in report.tasks]]
-        )
+
+        def why(task: str) -> str:  # a cell that says why it has no τ, never a blank one
+            if task in taus:
+                return f"{taus[task]:+.2f}"
+            return "– (not in the paper)" if task not in published else "– (< 2 methods)"
+
+        body.append(["Kendall τ vs paper", *[why(t) for t in report.tasks]])
     return header, body
 
 
@@ -303,7 +321,7 @@ def render_rich(report: Report, console, with_paper: bool = False, full: bool = 
 def _render_rich_one(report: Report, console, with_paper: bool, full: bool = True) -> None:
     for metric in report.metrics:
         header, body = _rows(report, metric, with_paper, lambda s: f"[bold green]{s}[/]")
-        print_fitted(console, header, body, _title(metric))
+        print_fitted(console, header, body, _title(metric, report.has_uor))
     if full:
         header, body = _stats_rows(report, "E1")
         title = f"E_1: {_stat_name(report)} over seeds [95% bootstrap CI], P(improvement over DR-G)"
@@ -373,6 +391,7 @@ def _aggregate_metrics(report: Report) -> list[str]:
 
 def _aggregate_title(report: Report, metric: str) -> str:
     name = AGGREGATE_TITLES.get(metric, f"{metric} (UOR at the closest k)")
+    name = name if report.has_uor else _without_uor(name)
     a = report.aggregate[report.aggregate.metric == metric]
     tasks = int(a["n_tasks"].max())
     return f"Across tasks: {name}, {tasks} task{'s' if tasks != 1 else ''}"
@@ -501,7 +520,7 @@ def _tables_markdown_one(report: Report, with_paper: bool, level: str) -> str:
     out = []
     for metric in report.metrics:
         out += [
-            f"{level} {_title(metric)}",
+            f"{level} {_title(metric, report.has_uor)}",
             "",
             _md_table(*_rows(report, metric, with_paper, lambda s: f"**{s}**")),
             "",
@@ -673,7 +692,7 @@ def _latex_one(report: Report, suffix: str) -> list[str]:
     out = []
     for metric in report.metrics:
         header, body = _rows(report, metric, False, lambda s: f"\\textbf{{{s}}}")
-        out.append(f"% {_title(metric)}{suffix}")
+        out.append(f"% {_title(metric, report.has_uor)}{suffix}")
         out.append("\\begin{tabular}{l" + "c" * (len(header) - 1) + "}")
         out.append("\\hline")
         out.append(" & ".join(header) + " \\\\ \\hline")

@@ -19,6 +19,7 @@ It also holds :class:`Report` (the tidy result that the other report modules fil
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
@@ -319,6 +320,24 @@ class Report:
         t = t[(t.metric == metric) & (t.task == task)]
         t = t[t["n"] > 0]
         return None if t.empty else str(t.loc[t["mean"].idxmax(), "method"])
+
+    def best_methods(
+        self, metric: str, task: str, same: Callable[[float], str] = repr
+    ) -> list[str]:
+        """Every method whose mean ties the highest in a column, in the report's order: ties
+        as ``same`` writes a mean (a table passes its own format, so that two cells that read
+        alike are both marked; issue 37: of three methods at 1000.0 only the first was)."""
+        t = self._in(self.table, None)
+        t = t[(t.metric == metric) & (t.task == task) & (t["n"] > 0)]
+        if t.empty:
+            return []
+        top = same(float(t["mean"].max()))
+        return [str(r.method) for r in t.itertuples() if same(float(r.mean)) == top]
+
+    @property
+    def has_uor(self) -> bool:
+        """Whether any method of the report was trained at a preference degree k."""
+        return bool(self.table["train_k"].notna().any()) if "train_k" in self.table else False
 
     def for_test_set(self, name: str) -> Report:
         """The same report restricted to one test set (what a renderer prints per set)."""
