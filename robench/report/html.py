@@ -67,8 +67,15 @@ def _caption(name: str, report: Report) -> str:
         if stem == prefix or stem.startswith(prefix + "-"):
             rest = stem[len(prefix) + 1 :]
             where = [task_label(t) for t in report.tasks if rest == t or rest.startswith(t + "-")]
+            words = FIGURE_CAPTIONS[prefix]
+            a = report.aggregate
+            if prefix == "aggregate" and "min_runs" in a and len(a) and (a["min_runs"] < 2).all():
+                # no interval is drawn: say why rather than promise one (issue 37)
+                words = words.replace(
+                    "with 95% CIs", "without CIs (a task with a single run adds no spread)"
+                )
             return (
-                FIGURE_CAPTIONS[prefix]
+                words
                 + (f", {where[0]}" if where else "")
                 + (f" ({rest})" if rest and not where else "")
             )

@@ -254,6 +254,7 @@ def plot_training_curves(report: Report, task: str, out: str | Path) -> dict:
             drawn.setdefault(method, {})[col] = mean
         ax.set_title(title)
         ax.set_xlabel("env steps sampled")
+        steps_axis(ax)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)  # per panel: a UOR method's k differs from panel to panel
     return save_panels(
@@ -264,6 +265,21 @@ def plot_training_curves(report: Report, task: str, out: str | Path) -> dict:
         ylabel="return (training episodes)",
         title=f"{task_label(task)}: training curves (mean ± std over seeds)",
     )
+
+
+def steps_axis(ax) -> None:
+    """An env-steps x axis with at most five ticks, labelled ``10k``, ``1.2M``: twelve full
+    numbers ran together on a panel a third of a figure wide ("10000120001400", issue 37)."""
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
+
+    def compact(x: float, _pos) -> str:
+        for factor, suffix in ((1e6, "M"), (1e3, "k")):
+            if abs(x) >= factor:
+                return f"{x / factor:.3g}{suffix}"
+        return f"{x:g}"
+
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]))
+    ax.xaxis.set_major_formatter(FuncFormatter(compact))
 
 
 def save_panels(fig, axes, drawn: dict, out: str | Path, *, ylabel: str, title: str) -> dict:
@@ -329,6 +345,7 @@ def plot_weight_diagnostics(report: Report, task: str, out: str | Path) -> dict:
         ax.set_ylim(0, 1.05)
         ax.set_title(method_label(method))
         ax.set_xlabel("env steps sampled")
+        steps_axis(ax)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
     for ax in list(axes.flat)[len(values) :]:
@@ -384,13 +401,18 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
     ks = np.linspace(0.0, max(k_max * 1.15, 1.0), 200)
     ax.plot(ks, (2 * ks + 1) / (ks + 1) ** 2, color="black", label="rule, n → ∞: (2k+1)/(k+1)²")
     sizes = sorted({n for rows in points.values() for _, _, n in rows if n > 1})
+    # one legend entry for the rule at every round size, not one black line per size that
+    # all look alike (issue 37: seven of them); the sizes are in the markers' labels
     for j, n in enumerate(sizes):
         ax.plot(
             ks,
             [rule_ess(n, k) for k in ks],
             color="black",
-            ls=("--", ":", "-.")[j % 3],
-            label=f"rule, n = {n} equal-mass episodes",
+            ls="--",
+            lw=0.8,
+            label=f"rule at each round's n equal-mass episodes ({', '.join(map(str, sizes))})"
+            if j == 0
+            else None,
         )
     tasks = list(dict.fromkeys(t for t, _ in points))
     methods = list(dict.fromkeys(m for _, m in points))
@@ -508,6 +530,33 @@ def plot_performance_profile(
     return Path(out)
 
 
+def _with_ci(table: pd.DataFrame) -> np.ndarray:
+    """Per row, whether its interval can be drawn: not when a task has a single run
+    (``min_runs`` < 2), whose stratified bootstrap resamples that run alone."""
+    if "min_runs" not in table:
+        return np.ones(len(table), dtype=bool)
+    return table["min_runs"].fillna(2).to_numpy(float) >= 2
+
+
+def _no_ci_words(with_ci: np.ndarray) -> str:
+    """What a figure says when some or all of its intervals are left out, and why."""
+    if with_ci.all():
+        return ""
+    which = "no CIs" if not with_ci.any() else "no CI where a bar is missing"
+    return f"; {which}: a task with a single run adds no spread to the resamples"
+
+
+def _pad_x(ax, values: np.ndarray) -> None:
+    """x limits 8% of the span beyond the smallest and largest value, so that no marker sits
+    on the frame or falls off it (issue 37: the lowest method's tick disappeared)."""
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return
+    low, high = float(values.min()), float(values.max())
+    pad = 0.08 * (high - low) if high > low else max(abs(high) * 0.1, 0.1)
+    ax.set_xlim(low - pad, high + pad)
+
+
 def plot_aggregate_intervals(
     table: pd.DataFrame,
     out: str | Path,
@@ -542,16 +591,27 @@ def plot_aggregate_intervals(
     )
     y = np.arange(n)[::-1]  # first method on top
     labels = [_method_label(m) for m in table["method"]]
+    with_ci = _with_ci(table)
     for ax, (col, name) in zip(axes[0], panels):
         lo, hi, point = (table[f"{col}{s}"].to_numpy(float) for s in ("_lo", "_hi", ""))
         colors = [f"C{i % 10}" for i in range(n)]
-        ax.barh(y, hi - lo, left=lo, height=0.6, color=colors, alpha=0.6)
+        ax.barh(
+            y[with_ci],
+            (hi - lo)[with_ci],
+            left=lo[with_ci],
+            height=0.6,
+            color=np.array(colors)[with_ci],
+            alpha=0.6,
+        )
         ax.vlines(point, y - 0.3, y + 0.3, color="black", lw=1.5)
+        ax.plot(point, y, "o", color="black", ms=3)
+        _pad_x(ax, np.concatenate([lo[with_ci], hi[with_ci], point]))
         ax.set_yticks(y, labels if ax is axes[0][0] else [""] * n)
         ax.set_title(name)
         ax.set_xlabel("normalised score")
         ax.grid(axis="x", alpha=0.3)
-    fig.supxlabel(normalisation, fontsize=9)
+    no_ci = _no_ci_words(with_ci).removeprefix("; ")
+    fig.supxlabel(normalisation + (f"\n{no_ci}" if no_ci else ""), fontsize=9)
     fig.suptitle(title or f"aggregate scores across tasks ({_ci(confidence)})")
     fig.savefig(out)
     plt.close(fig)
@@ -598,16 +658,31 @@ def plot_probability_of_improvement(
             raise ValueError(f"plot_probability_of_improvement: column {c!r} must be in [0, 1]")
     plt = _plt()
     n = len(rows)
-    fig, ax = plt.subplots(figsize=(6.0, 1.2 + 0.45 * n), dpi=DPI, layout="constrained")
+    # 7.2 wide: a title of the metric and the test set was cut at 6
+    fig, ax = plt.subplots(figsize=(7.2, 1.4 + 0.45 * n), dpi=DPI, layout="constrained")
     y = np.arange(n)[::-1]
     lo, hi, point = (rows[c].to_numpy(float) for c in ("p_lo", "p_hi", "p_improve"))
-    ax.barh(y, hi - lo, left=lo, height=0.6, color=colors, alpha=0.6)
+    with_ci = _with_ci(rows)
+    ax.barh(
+        y[with_ci],
+        (hi - lo)[with_ci],
+        left=lo[with_ci],
+        height=0.6,
+        color=np.array(colors)[with_ci],
+        alpha=0.6,
+    )
     ax.vlines(point, y - 0.3, y + 0.3, color="black", lw=1.5)
+    ax.plot(point, y, "o", color="black", ms=3)
     ax.axvline(0.5, color="grey", ls="--", lw=1)
-    ax.set_xlim(0, 1)
+    ax.set_xlim(-0.05, 1.05)  # P = 0 and P = 1 off the frame, where they can be seen
+    ax.set_xticks([0, 0.25, 0.5, 0.75, 1])
     ax.set_yticks(y, [_method_label(m) for m in rows["method"]])
     ref = _method_label(reference)
-    ax.set_xlabel(f"P(a run of the method > a run of {ref}), mean over tasks")
+    no_ci = _no_ci_words(with_ci).removeprefix("; ")
+    ax.set_xlabel(
+        f"P(a run of the method > a run of {ref}), mean over tasks"
+        + (f"\n{no_ci}" if no_ci else "")
+    )
     ax.grid(axis="x", alpha=0.3)
     ax.set_title(title or f"probability of improvement over {ref} ({confidence:.0%} CIs)")
     fig.savefig(out)
