@@ -20,7 +20,14 @@ import numpy as np
 import pandas as pd
 
 from robench.report.names import method_label, task_label
-from robench.report.plots import CURVE_PANELS, _plt, _trial_dirs, _uor_k, save_panels
+from robench.report.plots import (
+    CURVE_PANELS,
+    _plt,
+    _trial_dirs,
+    _uor_k,
+    save_panels,
+    steps_axis,
+)
 from robench.report.tables import Report, metric_value
 
 __all__ = [
@@ -94,6 +101,7 @@ def _finish_panel(ax, title: str, marks) -> None:
     _draw_marks(ax, marks)
     ax.set_title(title)
     ax.set_xlabel("env steps sampled")
+    steps_axis(ax)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
 
