@@ -148,7 +148,9 @@ def check_command(
     console.print(
         "ep/it, steps/it: one iteration with every episode at the step limit; updates: PPO "
         "updates in the budget (≥: more while a robot that can fall has short episodes); "
-        "grad/it: gradient steps per update; budget: env steps (it: iterations, ep: episodes)"
+        "grad/it: gradient steps per update; budget: env steps (it: iterations, ep: episodes); "
+        "takes: env steps of a trial with every episode at the step limit, in whole iterations "
+        "(the last runs whole: a budget is passed by up to one iteration)"
     )
     tasks_of: dict[tuple[str, str], list[str]] = {}
     for r in rows:
@@ -281,7 +283,7 @@ def _print_iterations(rows) -> None:
 
     from robench.report.render import print_fitted
 
-    header = ["task", "method", "k", "ep/it", "steps/it", "updates", "grad/it", "budget"]
+    header = ["task", "method", "k", "ep/it", "steps/it", "updates", "grad/it", "budget", "takes"]
     units = {"env_steps": "", "iterations": " it", "episodes": " ep"}
     body = []
     for r in rows:
@@ -297,6 +299,7 @@ def _print_iterations(rows) -> None:
                 ("≥" if r.at_least else "") + f"{r.iterations:,}",
                 f"{r.gradient_steps_per_iteration:,}",
                 f"{_compact(int(amount.replace(',', '')))}{unit}",
+                _compact(r.trial_env_steps),
             ]
         )
     print_fitted(
@@ -305,7 +308,7 @@ def _print_iterations(rows) -> None:
         body,
         "one iteration and the updates in the budget",
         keys=2,
-        justify=["left"] * 3 + ["right"] * 5,
+        justify=["left"] * 3 + ["right"] * 6,
         box=box.SIMPLE_HEAD,
         pad_edge=False,
         padding=(0, 1),

@@ -133,7 +133,33 @@ def _planned(root: Path, suite: str, trials: pd.DataFrame) -> tuple[pd.DataFrame
             note = _stale_note(listed[listed["status"] == "done"], manifest)
             if note:
                 notes.append(note)
+        if "env_steps" in listed:
+            note = _overshoot_note(listed[listed["status"] == "done"], manifest)
+            if note:
+                notes.append(note)
     return planned, notes
+
+
+def _overshoot_note(done: pd.DataFrame, manifest: dict[str, Any] | None) -> str | None:
+    """How far the finished trials of an env-step budget went past it (the last iteration
+    runs whole, issue 37): the median and the most, or None when none went past."""
+    if manifest is None:
+        return None
+    past = []
+    for r in done.itertuples():
+        budget = (manifest["trials"].get(r.trial_id) or {}).get("budget") or {}
+        amount = budget.get("env_steps") if isinstance(budget, dict) else None
+        if isinstance(amount, (int, float)) and amount > 0 and r.env_steps == r.env_steps:
+            past.append((float(r.env_steps) / amount - 1, r.trial_id, int(r.env_steps), amount))
+    if not past or max(p for p, *_ in past) <= 0:
+        return None
+    most, tid, steps, amount = max(past)
+    median = float(np.median([p for p, *_ in past]))
+    return (
+        f"the trials ran past their env-step budgets by {median:.0%} (median) and at most "
+        f"{most:.0%} ({tid}: {steps:,} env steps of {int(amount):,}): the last iteration "
+        "always runs whole (docs/suites.md)."
+    )
 
 
 def _current_versions(spec: dict[str, Any]) -> str | None:

@@ -52,6 +52,10 @@ class IterationRow:
     total_env_steps: int
     total_episodes: int
     notes: list[str]
+    trial_env_steps: int = 0
+    """Env steps one trial takes with every episode at the step limit: whole iterations, so
+    an env-step or episode budget is passed by up to one iteration (the last one runs whole;
+    with shorter episodes the trial ends nearer its budget, or up to an iteration past it)."""
 
 
 def _minibatches(ppo, samples: int) -> int:
@@ -98,6 +102,7 @@ def iteration_row(spec, ks: list[float] | None = None) -> IterationRow:
         total_env_steps=b.amount if b.unit == "env_steps" else iterations * steps,
         total_episodes=iterations * episodes,
         notes=method.explain(iterations),
+        trial_env_steps=iterations * steps,
     )
 
 
