@@ -67,7 +67,7 @@ def test_the_guide_runs_from_a_suite_locally_and_on_ray(guide):
         "report", "--results", guide / "r", "--suite", "plugins-demo", "--format", "md"
     )
     assert report.returncode == 0, report.stderr
-    assert "worst-half" in report.stdout
+    assert "Worst half" in report.stdout  # the plugin's label, as DR-G is dr-g's
 
 
 def test_the_guides_contract_tests_pass(guide):
@@ -96,6 +96,50 @@ def test_the_guides_contract_tests_pass(guide):
 
         methods.unregister("worst-half")
         tasks.unregister("gravity-hopper")
+
+
+def test_the_guides_contract_test_file_runs_as_written(guide):
+    """Followed literally, the kit's example once failed with "unknown method 'worst-half'":
+    it never imported the plugin (issue 37)."""
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "test_my_plugins.py"],
+        capture_output=True,
+        text=True,
+        cwd=guide,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "2 passed" in result.stdout
+
+
+def test_the_guides_custom_setting_is_read_and_checked(guide):
+    import numpy as np
+
+    sys.path.insert(0, str(guide))
+    sys.modules.pop("worst_half", None)  # another test may have imported (and unregistered) it
+    try:
+        import worst_half
+
+        from robench.method import make_method
+
+        method = make_method("worst-half", {"keep": 0.25})
+        episodes = [type("E", (), {"ret": float(r)})() for r in range(8)]
+        assert list(method.weigh(episodes, 0)) == [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        assert np.quantile(np.arange(8.0), 0.25) == 1.75  # returns 0 and 1 are at or below
+        assert worst_half.WorstHalf.label == "Worst half"
+    finally:
+        sys.path.remove(str(guide))
+        sys.modules.pop("worst_half", None)
+        from robench.registry import methods
+
+        methods.unregister("worst-half")
+    suite = guide / "plugins-demo.yaml"
+    suite.write_text(suite.read_text().replace("keep: 0.5", "keep: 1.5"))
+    result = _robench("check", suite)  # a process of its own: it loads the plugin itself
+    assert result.returncode == 2
+    assert result.stderr.endswith(
+        "plugins-demo.yaml: methods.worst-half.keep: must be in (0, 1], got 1.5\n"
+    ), result.stderr
 
 
 def test_a_broken_plugin_is_one_error_naming_the_file(tmp_path):
