@@ -272,6 +272,44 @@ class TrialSpec:
         return hashlib.sha256(canonical.encode()).hexdigest()[:12]
 
 
+VALIDATION_KEYS = ("validation_E0", "validation_E1", "validation_worst10")
+"""What a curve row carries when its iteration measured a held-out point (with
+``validation_env_steps``): the point's E_0, E_1 and worst 10%, so that a tracker shows the
+held-out curve as training goes (issue 37: TensorBoard got it at the end only)."""
+
+
+def _with_validation(curve, callback: Callable[[dict[str, Any]], None] | None):
+    """A training callback and an observer for :func:`robench.ppo.trainer.train`: each
+    iteration's row is held until the observer has run (right after it, in the same
+    iteration), then passed on, with the held-out point's metrics when one was measured. The
+    curve itself, the training and its numbers are untouched."""
+    pending: list[dict[str, Any]] = []
+
+    def hold(row: dict[str, Any]) -> None:
+        pending.append(row)
+
+    def observe(policy, progress: float, env_steps: int, iterations: int) -> None:
+        before = curve.measured
+        curve.observe(policy, progress, env_steps, iterations)
+        row = pending.pop() if pending else None
+        if row is None or callback is None:
+            return
+        if curve.measured > before:
+            import numpy as np
+
+            returns = np.array([r["return"] for r in curve.rows if r["point"] >= before])
+            row = {
+                **row,
+                "validation_env_steps": int(env_steps),
+                "validation_E0": metrics.uor(returns, 0.0),
+                "validation_E1": metrics.uor(returns, 1.0),
+                "validation_worst10": metrics.worst_fraction(returns, 0.1),
+            }
+        callback(row)
+
+    return hold, observe
+
+
 def _versions(method, task) -> Versions:
     return Versions(core=CORE_VERSION, method=int(type(method).version), task=int(task.version))
 
@@ -430,6 +468,10 @@ def run_trial(
             meta["validation"] = curve.rows
         on_checkpoint(ckpt.dumps({**training_state, "meta": meta}))
 
+    train_callback, observer = callback, None
+    if curve is not None:
+        train_callback, observer = _with_validation(curve, callback)
+
     with single_threaded():
         t0 = time.perf_counter()
         result = train(
@@ -439,11 +481,11 @@ def run_trial(
             spec.budget,
             spec.seed,
             report_k=spec.report_k,
-            callback=callback,
+            callback=train_callback,
             checkpoint=save if on_checkpoint is not None else None,
             checkpoint_every_s=checkpoint_every_s,
             resume=state,
-            observer=None if curve is None else curve.observe,
+            observer=observer,
         )
         train_s = time.perf_counter() - t0
         frames = []

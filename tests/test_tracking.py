@@ -71,6 +71,9 @@ def test_a_run_with_tensorboard_writes_every_scalar_at_its_step(tmp_path):
         assert test_step == curve["env_steps"].iloc[-1]
         ev = pd.read_csv(results / "tb" / trial_id / "eval.csv")
         assert test_e0 == pytest.approx(ev["return"].mean(), rel=1e-6)
+        acc = EventAccumulator(str(run))
+        acc.Reload()
+        assert "test/summary/text_summary" in acc.Tags()["tensors"]  # the Text tab's table
 
 
 def test_a_suite_can_ask_for_tensorboard_itself(tmp_path):
@@ -123,3 +126,61 @@ def test_an_existing_store_turns_into_event_files(tmp_path):
     assert again.exit_code == 0 and "wrote 90 trials of mini" in again.output
     # written twice, stored once per step
     assert [s for s, _ in _scalars(runs[name])["train/mean_return"]] == curve["env_steps"].tolist()
+
+
+def test_held_out_points_reach_the_driver_as_training_measures_them():
+    """Issue 37: TensorBoard got the held-out curve once, at the end. Each curve row whose
+    iteration measured a point carries its E_0, E_1 and worst 10%."""
+    from robench import metrics
+    from robench.trial import CurveConfig, EvalConfig, TrialSpec, run_trial
+
+    ev = EvalConfig(test_size=2, grid_cells=0, curve=CurveConfig(every=0.5, size=3))
+    spec = TrialSpec(
+        "dr-g",
+        "inverted-pendulum",
+        2,
+        1200,
+        method_config={"episodes_per_round": 4},
+        ppo={"steps_per_iteration": 0, "num_envs": 4, "n_epochs": 2},
+        evaluation=ev,
+    )
+    rows: list[dict] = []
+    result = run_trial(spec, callback=rows.append)
+    assert len(rows) == len(result.curve)  # every iteration's row, once
+    measured = [r for r in rows if "validation_env_steps" in r]
+    by_point = result.validation.groupby("point", sort=True)
+    assert len(measured) == by_point.ngroups == 2
+    for row, (_, group) in zip(measured, by_point):
+        returns = group["return"].to_numpy()
+        assert row["validation_env_steps"] == group["env_steps"].iloc[0] == row["env_steps"]
+        assert row["validation_E0"] == pytest.approx(metrics.uor(returns, 0.0))
+        assert row["validation_worst10"] == pytest.approx(metrics.worst_fraction(returns, 0.1))
+
+
+def test_the_sink_writes_held_out_points_live_and_the_end_adds_a_text_summary(tmp_path):
+    from robench.study.tracking import TensorBoardSink, test_summary_markdown
+
+    spec = {"task": "hopper", "method": "dr-g", "seed": 3, "method_config": {}}
+    sink = TensorBoardSink(tmp_path, {"abc": spec})
+    sink.trial_progress("abc", {"env_steps": 100, "mean_return": 1.0})
+    sink.trial_progress(
+        "abc",
+        {
+            "env_steps": 200,
+            "mean_return": 2.0,
+            "validation_env_steps": 200,
+            "validation_E0": 5.0,
+            "validation_E1": 4.0,
+            "validation_worst10": 3.0,
+        },
+    )
+    sink.close()  # no finished(): the point came with the training row alone
+    (run,) = _runs(tmp_path).values()
+    assert _scalars(run)["validation/E0"] == [(200, 5.0)]
+    table = test_summary_markdown({"in-range": {"E0": 10.0, "E1": 9.04}, "out-of-range": {}})
+    assert table.splitlines() == [
+        "| test set | E0 | E1 |",
+        "|---|---:|---:|",
+        "| in-range | 10.0 | 9.0 |",
+        "| out-of-range |  |  |",
+    ]

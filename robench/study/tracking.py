@@ -9,8 +9,10 @@ TensorBoard run per trial, named so that a person finds it
 - ``train/*``: the training curve (mean return, E_k, E_1, worst 10%), ``weights/*`` (kept
   fraction, ESS, largest weight share) and ``ppo/*`` (entropy, losses, approximate KL), at
   the env steps sampled so far;
-- ``validation/*``: the held-out curve's E_0, E_1 and worst 10% (``evaluation.curve``);
-- ``test/<set>/*``: the finished trial's test metrics, at its last step.
+- ``validation/*``: the held-out curve's E_0, E_1 and worst 10% (``evaluation.curve``), each
+  point as training measures it (the rows carry it), so a run's cards show it learn;
+- ``test/<set>/*``: the finished trial's test metrics, at its last step, and ``test/summary``,
+  the same as a table in the Text tab (a single point is all but invisible on a line chart).
 
 A resumed trial does not write duplicate steps: its writer opens with ``purge_step`` at the
 first step it writes, which hides what an interrupted run wrote past its checkpoint
@@ -28,7 +30,7 @@ import numpy as np
 
 from robench import metrics
 
-__all__ = ["TRAIN_SCALARS", "TensorBoardSink", "export_store", "run_name"]
+__all__ = ["TRAIN_SCALARS", "TensorBoardSink", "export_store", "run_name", "test_summary_markdown"]
 
 TRAIN_SCALARS = {  # curve.csv column -> TensorBoard tag
     "mean_return": "train/mean_return",
@@ -83,6 +85,8 @@ class TensorBoardSink:
         self._writer_cls = _writer_class()
         self._writers: dict[str, Any] = {}
         self.last_step: dict[str, int] = {}
+        self.validation_steps: dict[str, set[int]] = {}
+        """The held-out points written as training went, which the end does not repeat."""
 
     def _writer(self, trial_id: str, first_step: int):
         if trial_id not in self._writers:
@@ -104,6 +108,13 @@ class TensorBoardSink:
             value = _finite(row.get(column))
             if value is not None:
                 writer.add_scalar(tag, value, step)
+        if "validation_env_steps" in row:  # this iteration measured a held-out point
+            at = int(row["validation_env_steps"])
+            for metric in ("E0", "E1", "worst10"):
+                value = _finite(row.get(f"validation_{metric}"))
+                if value is not None:
+                    writer.add_scalar(f"validation/{metric}", value, at)
+            self.validation_steps.setdefault(trial_id, set()).add(at)
         self.last_step[trial_id] = step
 
     def finished(self, trial_id: str, folder: Path | None) -> None:
@@ -132,10 +143,13 @@ def write_results(sink: TensorBoardSink, trial_id: str, folder: Path) -> None:
     last = sink.last_step.get(trial_id, record.env_steps if record else 0) or 0
     writer = sink._writer(trial_id, last)
     validation = folder / "validation.csv"
+    written = sink.validation_steps.get(trial_id, set())
     if validation.exists():
         frame = pd.read_csv(validation)
         for _, group in frame.groupby("point", sort=True):
             step = int(group["env_steps"].iloc[0])
+            if step in written:
+                continue  # written as training went
             returns = group["return"].to_numpy()
             writer.add_scalar("validation/E0", metrics.uor(returns, 0.0), step)
             writer.add_scalar("validation/E1", metrics.uor(returns, 1.0), step)
@@ -145,6 +159,22 @@ def write_results(sink: TensorBoardSink, trial_id: str, folder: Path) -> None:
         for name, summary in record.test_sets.items():
             for metric, value in summary.items():
                 writer.add_scalar(f"test/{name}/{metric}", float(value), step)
+        if record.test_sets:
+            writer.add_text("test/summary", test_summary_markdown(record.test_sets), step)
+
+
+def test_summary_markdown(test_sets: dict[str, dict[str, float]]) -> str:
+    """The final test metrics as a Markdown table, a row per test set (TensorBoard's Text
+    tab renders it)."""
+    metric_names = list(dict.fromkeys(m for summary in test_sets.values() for m in summary))
+    lines = [
+        "| test set | " + " | ".join(metric_names) + " |",
+        "|---|" + "---:|" * len(metric_names),
+    ]
+    for name, summary in test_sets.items():
+        cells = [f"{summary[m]:.1f}" if m in summary else "" for m in metric_names]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def export_store(suite_dir: str | Path, logdir: str | Path) -> int:
