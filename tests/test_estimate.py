@@ -208,3 +208,16 @@ def test_check_of_a_small_suite_still_lists_its_trials(tmp_path):
     )
     assert result.output.startswith("suite big: 6 trials")
     assert "--trials` lists them" not in result.output
+
+
+def test_the_training_rate_leaves_out_the_first_iteration():
+    """Issue 37: set-up and the first iteration, counted in a calibration of two, made the
+    rate 1.4–1.8 times too slow for a long trial."""
+    import pandas as pd
+
+    curve = pd.DataFrame({"env_steps": [8000, 16000, 24000], "wall_s": [1.5, 2.3, 3.1]})
+    assert est.steady_rate(curve) == pytest.approx(16000 / 1.6)  # 10,000/s, not 24000/3.1
+    one = pd.DataFrame({"env_steps": [8000], "wall_s": [2.0]})
+    assert est.steady_rate(one) == 4000.0
+    spec = est._calibration_spec("hopper", est.cost_settings(TrialSpec("dr-g", "hopper", 2, 1)))
+    assert spec.budget.unit == "iterations" and spec.budget.amount == 3

@@ -3,8 +3,9 @@
 A trial's time is its training env steps at the training rate of its task (rollout and PPO
 update together, at the suite's PPO settings) plus its evaluation env steps at the evaluation
 rate (policy inference only): the test sets, the heat-map grid and the held-out curve. Both
-rates come from a **calibration**: a short real trial per task and PPO setting (a few seconds
-of DR-G training and a small test set), measured once per machine and cached in
+rates come from a **calibration**: a short real trial per task and PPO setting (three
+iterations of DR-G training and a small test set, a few seconds), measured once per machine
+and cached in
 ``~/.cache/robench/calibration.json`` (``ROBENCH_CACHE_DIR`` moves it; ``--recalibrate``
 measures again).
 
@@ -12,6 +13,14 @@ The trials are then placed on ``N`` workers longest first (each on the worker th
 first, as the runner's queue does). On this machine at most one worker per core runs at
 once, so more workers than cores shorten nothing; on a cluster each worker is assumed to be
 as fast as one core here.
+
+The training rate is that of the calibration's second and third iterations: its set-up and
+first iteration (building the envs, the first update, warming caches) cost a long trial next
+to nothing, and counted in a calibration of two iterations they made the rate 1.4–1.8 times
+too slow (issue 37; measured back to back on Half Cheetah, 2 busy cores: the old calibration
+8,455 env steps/s against 12,171 for a 200k-step trial of 100-block DB-UOR iterations; this
+one 12,922–13,045 against 13,443). What remains is a cost per iteration that a calibration's
+8,000-step iterations pay more often than a trial's larger ones: a few per cent long.
 
 What the figures assume, and which way they err:
 - every episode runs to the step limit (a robot that falls early has shorter episodes: an
@@ -43,11 +52,18 @@ __all__ = [
     "estimate_suite",
     "format_duration",
     "makespan",
+    "steady_rate",
     "trial_steps",
 ]
 
 CALIBRATION_STEPS = 8192
-"""Env steps of a calibration's training (two iterations of 4096 steps)."""
+"""Env steps per calibration iteration the PPO settings are sized for (minibatches of at most
+half of it)."""
+CALIBRATION_ITERATIONS = 3
+"""Iterations of a calibration's training; the first is left out of the rate."""
+CALIBRATION_PROTOCOL = 2
+"""Part of the cache key: 2 measures the rate after the first iteration (1, before issue 37,
+over the whole of two), so that a cache of the old, slower figures is measured again."""
 CALIBRATION_TEST_SIZE = 8
 """Test environments of a calibration's evaluation."""
 
@@ -97,7 +113,14 @@ def _key(task: str, ppo: dict[str, Any]) -> str:
     from robench.versions import CORE_VERSION
 
     text = json.dumps(
-        {"machine": _machine(), "core": CORE_VERSION, "task": task, "ppo": ppo}, sort_keys=True
+        {
+            "machine": _machine(),
+            "core": CORE_VERSION,
+            "task": task,
+            "ppo": ppo,
+            "protocol": CALIBRATION_PROTOCOL,
+        },
+        sort_keys=True,
     )
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -141,13 +164,14 @@ def cost_settings(spec) -> dict[str, Any]:
 
 def _calibration_spec(task: str, ppo: dict[str, Any]):
     """A short DR-G trial of ``task`` with the PPO settings ``ppo`` (:func:`cost_settings`)."""
+    from robench.budget import Budget
     from robench.trial import EvalConfig, TrialSpec
 
     return TrialSpec(
         method="dr-g",
         task=task,
         seed=0,
-        budget=CALIBRATION_STEPS,
+        budget=Budget("iterations", CALIBRATION_ITERATIONS),
         ppo=dict(ppo),
         evaluation=EvalConfig(
             test_size=CALIBRATION_TEST_SIZE, grid_cells=0, test_sets=("in-range",)
@@ -165,12 +189,23 @@ def _measure(task: str, ppo: dict[str, Any]) -> Calibration:
     eval_steps = int(result.eval["length"].sum())
     return Calibration(
         task=task,
-        train_steps_per_s=info["env_steps"] / info["train_seconds"],
+        train_steps_per_s=steady_rate(result.curve),
         eval_steps_per_s=eval_steps / max(info["eval_seconds"], 1e-9),
         measured=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         seconds=time.perf_counter() - t0,
         load=load,
     )
+
+
+def steady_rate(curve) -> float:
+    """Env steps per second of training after the first iteration, from a curve's
+    ``env_steps`` and ``wall_s`` (seconds since training began, at each iteration's end):
+    ``(steps_last - steps_first) / (wall_last - wall_first)``; the whole curve's rate when it
+    has one iteration."""
+    steps, wall = curve["env_steps"].to_numpy(float), curve["wall_s"].to_numpy(float)
+    if len(steps) < 2 or wall[-1] <= wall[0]:
+        return float(steps[-1] / max(wall[-1], 1e-9))
+    return float((steps[-1] - steps[0]) / (wall[-1] - wall[0]))
 
 
 def calibrate(
