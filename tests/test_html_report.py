@@ -195,3 +195,52 @@ def test_a_screenshot_of_the_page_is_not_blank(browser, page, tmp_path):
     keep = Path(__file__).resolve().parent.parent / "results" / "html-report-screenshot.png"
     keep.parent.mkdir(exist_ok=True)
     shutil.copyfile(shot, keep)  # for a person to look at (results/ is not committed)
+
+
+MEASURE = """<script>
+  // the test's own measurements, read back from the dumped DOM
+  window.addEventListener("load", function () {
+    var shrunk = 0, figures = document.querySelectorAll(".figure-wrap img");
+    for (var i = 0; i < figures.length; i++) {
+      if (figures[i].getBoundingClientRect().width < figures[i].naturalWidth - 1) { shrunk++; }
+    }
+    var wraps = document.querySelectorAll(".table-wrap"), scrolling = 0, shadowed = 0;
+    for (var j = 0; j < wraps.length; j++) {
+      if (wraps[j].scrollWidth > wraps[j].clientWidth) { scrolling++; }
+      if (getComputedStyle(wraps[j]).backgroundImage.indexOf("radial-gradient") >= 0) {
+        shadowed++;
+      }
+    }
+    document.body.setAttribute("data-figures", figures.length);
+    document.body.setAttribute("data-shrunk", shrunk);
+    document.body.setAttribute("data-tables", wraps.length);
+    document.body.setAttribute("data-scrolling", scrolling);
+    document.body.setAttribute("data-shadowed", shadowed);
+  });
+</script>
+</body>"""
+
+
+@pytest.mark.parametrize("width", [420, 1280])
+def test_a_phone_keeps_figures_readable_and_shows_that_tables_scroll(
+    browser, page, tmp_path, width
+):
+    """Issue 37: at 420 px the figures shrank to a third (text about 3 px high) and tables were
+    cut at the right edge with nothing to show they scroll. On a phone a figure keeps its own
+    size and scrolls sideways; every table's box draws a shadow at an edge with more beyond."""
+    _, html = page
+    measured = tmp_path / "measured.html"
+    measured.write_text(html.replace("</body>", MEASURE, 1))
+    done = _browse(measured, tmp_path, f"--window-size={width},2000", "--dump-dom")
+    attrs = dict(
+        re.findall(r'data-(figures|shrunk|tables|scrolling|shadowed)="(\d+)"', done.stdout)
+    )
+    assert len(attrs) == 5, done.stderr[-500:]
+    figures, shrunk = int(attrs["figures"]), int(attrs["shrunk"])
+    assert figures == html.count("<img ") and int(attrs["tables"]) == html.count("<table>")
+    assert int(attrs["shadowed"]) == int(attrs["tables"])
+    if width == 420:
+        assert shrunk == 0  # each at its own size, in a box that scrolls
+        assert int(attrs["scrolling"]) > 0
+    else:
+        assert shrunk > 0  # a wide figure fits the column on a screen
