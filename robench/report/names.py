@@ -10,7 +10,15 @@ from __future__ import annotations
 
 from robench.task import IN_RANGE, OUT_OF_RANGE
 
-__all__ = ["METHOD_ORDER", "TASK_ORDER", "TEST_SET_ORDER", "method_label", "ordered", "task_label"]
+__all__ = [
+    "METHOD_ORDER",
+    "TASK_ORDER",
+    "TEST_SET_ORDER",
+    "method_label",
+    "ordered",
+    "task_label",
+    "without_uor",
+]
 
 METHOD_ORDER = ["dr-u", "dr-g", "epopt", "mrpo", "db-uor", "df-uor"]
 TASK_ORDER = ["reacher", "hopper", "half-cheetah", "humanoid", "ant", "walker2d"]
@@ -54,3 +62,12 @@ def ordered(values, order) -> list[str]:
     """``values`` once each, those in ``order`` first in its order, then the rest by name."""
     values = list(dict.fromkeys(values))
     return [v for v in order if v in values] + sorted(v for v in values if v not in order)
+
+
+def without_uor(title: str) -> str:
+    """A table or figure title without its words on the k of UOR methods, for a report that
+    has none (issue 37: "(UOR methods trained at k = 0; paper Table 3)" in a suite without)."""
+    import re
+
+    title = re.sub(r" \(UOR[^;)]*\)", "", title)  # "(UOR at k = 21)" whole
+    return re.sub(r"\(UOR[^;]*; ", "(", title)  # "(UOR at k = 1; paper Table 2)"

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from robench.report.names import method_label, task_label
+from robench.report.names import method_label, task_label, without_uor
 from robench.report.tables import Report, paper_tables, rank_agreement
 from robench.task import IN_RANGE, OUT_OF_RANGE
 from robench.words import plural
@@ -107,22 +107,12 @@ def provenance_text(report: Report) -> str | None:
 
 
 def _title(metric: str, uor: bool = True) -> str:
-    """A metric table's title; ``uor=False`` (no method trained at a k): without the words on
-    which k the UOR methods were trained at (issue 37: a suite without them was told)."""
-    if metric in METRIC_TITLES:
-        title = METRIC_TITLES[metric]
-    else:
-        worst_of = float(metric[1:]) + 1
-        title = f"{metric}: expected worst of {worst_of:g} environments (UOR at the closest k)"
-    return title if uor else _without_uor(title)
-
-
-def _without_uor(title: str) -> str:
-    """``title`` without its words on the k of UOR methods, for a report that has none."""
-    import re
-
-    title = re.sub(r" \(UOR[^;)]*\)", "", title)  # "(UOR at k = 21)" whole
-    return re.sub(r"\(UOR[^;]*; ", "(", title)  # "(UOR at k = 1; paper Table 2)"
+    """A metric table's title; ``uor=False``: without the k of UOR methods (there are none)."""
+    worst_of = float(metric[1:]) + 1 if metric not in METRIC_TITLES else 0
+    title = METRIC_TITLES.get(
+        metric, f"{metric}: expected worst of {worst_of:g} environments (UOR at the closest k)"
+    )
+    return title if uor else without_uor(title)
 
 
 def _fmt(x: float) -> str:
@@ -182,14 +172,13 @@ def _rows(report: Report, metric: str, with_paper: bool, bold) -> tuple[list[str
         body.append(row)
     published = set() if paper is None else set(paper[paper.metric == metric]["task"])
     if with_paper and published:  # no row where the paper has no such table (E_21)
-        taus = rank_agreement(report, metric)
-
-        def why(task: str) -> str:  # a cell that says why it has no τ, never a blank one
-            if task in taus:
-                return f"{taus[task]:+.2f}"
-            return "– (not in the paper)" if task not in published else "– (< 2 methods)"
-
-        body.append(["Kendall τ vs paper", *[why(t) for t in report.tasks]])
+        taus = rank_agreement(report, metric)  # a cell without τ says why, never blank
+        why = {
+            t: "– (not in the paper)" if t not in published else "– (< 2 methods)"
+            for t in report.tasks
+        }
+        cells = [f"{taus[t]:+.2f}" if t in taus else why.get(t, "") for t in report.tasks]
+        body.append(["Kendall τ vs paper", *cells])
     return header, body
 
 
@@ -256,9 +245,8 @@ def print_fitted(
     """Print a table whose cells never wrap, at the console's width: as one table when it
     fits, else split into tables of as many value columns as fit, each repeating the
     ``keys`` leading columns (a wide method × task table becomes one table per few tasks).
-    ``justify``: per column, ``left`` or ``right``. The title and the caption are lines of
-    their own, filled to the console's width: as the table's, they wrapped at the table's
-    width, mid-phrase and over three lines for a one-task table (issue 37)."""
+    ``justify``: per column, ``left`` or ``right``. The title and caption are lines of their
+    own at the console's width (at the table's, they wrapped mid-phrase: issue 37)."""
     from rich.table import Table
 
     def build(columns: list[int]) -> Table:
@@ -391,7 +379,7 @@ def _aggregate_metrics(report: Report) -> list[str]:
 
 def _aggregate_title(report: Report, metric: str) -> str:
     name = AGGREGATE_TITLES.get(metric, f"{metric} (UOR at the closest k)")
-    name = name if report.has_uor else _without_uor(name)
+    name = name if report.has_uor else without_uor(name)
     a = report.aggregate[report.aggregate.metric == metric]
     tasks = int(a["n_tasks"].max())
     return f"Across tasks: {name}, {tasks} task{'s' if tasks != 1 else ''}"
