@@ -438,7 +438,7 @@ def test_interval_and_improvement_figures(tmp_path):
     out = plot_aggregate_intervals(table, tmp_path / "intervals.png", normalisation=NORMALISATION)
     _png(out, (190, 840))  # 1 + 0.45 inch per method, 100 dpi
     out = plot_probability_of_improvement(table, tmp_path / "poi.png", reference="dr-g")
-    _png(out, (165, 600))  # only db-uor
+    _png(out, (185, 720))  # only db-uor: 1.4 + 0.45 inch, 7.2 wide (a whole title, issue 37)
 
 
 def test_figures_refuse_bad_input(tmp_path):

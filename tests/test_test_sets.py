@@ -279,9 +279,8 @@ def test_report_per_test_set(sets_store, tmp_path):
     assert md.count("### E_1: expected worse") == 2 and md.count("#### E1") == 2
     # the 4 metric tables per set, then the statistics across tasks: one per metric and set
     assert render_latex(r).count("\\begin{tabular}") == 8 + 8
-    assert "% E_0: average return (UOR methods trained at k = 0; paper Table 3) (out-of-range)" in (
-        render_latex(r)
-    )
+    # a store of DR-G alone: the title names no k of UOR methods (issue 37)
+    assert "% E_0: average return (paper Table 3) (out-of-range)" in render_latex(r)
     df = pd.read_csv(pd.io.common.StringIO(tidy_csv(r)))
     assert df.columns[-1] == "test_set" and set(df.test_set) == {"in-range", "out-of-range"}
     names = {p.name for p in write_report_files(r, tmp_path / "out")}
