@@ -9,7 +9,7 @@ from pathlib import Path
 
 import typer
 
-from robench.cli.app import _fail, app, console, err_console
+from robench.cli.app import _check_folder, _fail, app, console, err_console
 from robench.words import plural
 
 
@@ -85,6 +85,13 @@ def report_command(
         _fail(f"--k: expected numbers separated by commas, got {k!r}")
     if any(x < 0 for x in ks):
         _fail(f"--k: k must be >= 0, got {k}")
+    if out is not None:
+        _check_folder("--out", out)
+    if html is not None:
+        if html.is_dir():
+            page = html / "report.html"
+            _fail(f"--html {html}: a folder, not a file; name the page, e.g. {page}")
+        _check_folder("--html", html, html.parent)
     try:
         references = parse_reference_options(ref)
         report = build_report(
@@ -101,9 +108,9 @@ def report_command(
     if fmt is ReportFormat.rich:
         render_rich(report, console, with_paper=paper, full=full)
         if not full:
+            # within 80 columns (it was 128, issue 37)
             err_console.print(
-                "more: --full adds the per-task IQM with CIs and what each method did in "
-                "training; --out DIR writes everything with the figures",
+                "more: --full (per-task IQM, what each method did); --out DIR (with figures)",
                 highlight=False,
             )
     elif fmt is ReportFormat.md:  # raw text: no wrapping at the terminal's width

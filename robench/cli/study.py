@@ -9,7 +9,16 @@ from pathlib import Path
 
 import typer
 
-from robench.cli.app import _fail, _load, _StopOnTerm, _Terminated, app, console, err_console
+from robench.cli.app import (
+    _check_folder,
+    _fail,
+    _load,
+    _StopOnTerm,
+    _Terminated,
+    app,
+    console,
+    err_console,
+)
 from robench.words import plural
 
 
@@ -28,6 +37,12 @@ def _budget_text(budget) -> str:
     """``12k env steps``, ``500 iterations``: a budget in a table cell that stays short."""
     unit = "steps" if budget.unit == "env_steps" else budget.unit
     return f"{_compact(budget.amount)} {unit}"
+
+
+LIST_TRIALS_UP_TO = 50
+"""``robench check`` lists the trials of a suite this small unless told otherwise; a larger one
+(the paper's 360) would push what the reader asked for, the summary and the estimate, off the
+screen (issue 37)."""
 
 
 def _print_trials(suite, results: Path | None = None) -> None:
@@ -62,7 +77,12 @@ def check_command(
     only: list[str] | None = typer.Option(
         None, help="Filter: method=…,task=…,seed=…,k=… (repeat a field, or the option)."
     ),
-    trials: bool = typer.Option(True, "--trials/--no-trials", help="List every trial."),
+    trials: bool | None = typer.Option(
+        None,
+        "--trials/--no-trials",
+        help=f"List every trial (default: when the suite has at most {LIST_TRIALS_UP_TO}).",
+        show_default=False,
+    ),
     workers: list[int] | None = typer.Option(
         None,
         "--workers",
@@ -102,23 +122,12 @@ def check_command(
     for kind, names in s.unchecked.items():
         for name in names:
             console.print(f"{kind[:-1]} {name}: provided by a plugin, not checked", highlight=False)
+    if trials is None:
+        trials = len(s.trials) <= LIST_TRIALS_UP_TO
     if trials:
         _print_trials(s)
     rows = iteration_rows(s)
-    _print_iterations(rows)
-    console.print(
-        "ep/it, steps/it: one iteration with every episode at the step limit; updates: PPO "
-        "updates in the budget (≥: more while a robot that can fall has short episodes); "
-        "grad/it: gradient steps per update; budget: env steps (it: iterations, ep: episodes)"
-    )
-    tasks_of: dict[tuple[str, str], list[str]] = {}
-    for r in rows:
-        for note in r.notes:
-            tasks_of.setdefault((r.method, note), []).append(r.task)
-    all_tasks = {r.task for r in rows}
-    for (method, note), tasks in tasks_of.items():
-        where = "" if set(tasks) == all_tasks else f" ({', '.join(tasks)})"
-        console.print(f"  {method}{where}: {note}", highlight=False)
+    # the summary and the estimate first, then the detail behind them
     totals = s.budget_totals()
     steps = sum(r.total_env_steps * _seeds_times_ks(s, r) for r in rows)
     episodes = sum(r.total_episodes * _seeds_times_ks(s, r) for r in rows)
@@ -129,32 +138,61 @@ def check_command(
         line += f" (≈ {episodes:,} episodes at full length)"
     else:
         line += f" (≈ {steps:,} env steps and {episodes:,} episodes at full length)"
+    if not trials:
+        line += "; `--trials` lists them"
     console.print(line)
+    if workers:
+        for text in _estimate_lines(s, workers, recalibrate):
+            console.print(text, highlight=False)
+    _print_iterations(rows)
+    console.print(
+        "ep/it, steps/it: one iteration with every episode at the step limit; updates: PPO "
+        "updates in the budget (≥: more while a robot that can fall has short episodes); "
+        "grad/it: gradient steps per update; budget: env steps (it: iterations, ep: episodes); "
+        "takes: env steps of a trial with every episode at the step limit, in whole iterations "
+        "(the last runs whole: a budget is passed by up to one iteration)"
+    )
+    tasks_of: dict[tuple[str, str], list[str]] = {}
+    for r in rows:
+        for note in r.notes:
+            tasks_of.setdefault((r.method, note), []).append(r.task)
+    all_tasks = {r.task for r in rows}
+    for (method, note), tasks in tasks_of.items():
+        where = "" if set(tasks) == all_tasks else f" ({', '.join(tasks)})"
+        console.print(f"  {method}{where}: {note}", highlight=False)
     for text in _test_sets_lines(s):
         console.print(escape(text), highlight=False)
     for w in fairness_warnings(rows):
         err_console.print(f"[yellow]warning:[/] {w}", highlight=False)
-    if workers:
-        for text in _estimate_lines(s, workers, recalibrate):
-            console.print(text, highlight=False)
 
 
 def _estimate_lines(suite, workers: list[int], recalibrate: bool) -> list[str]:
     """The wall-time estimate of ``robench check --workers``."""
     from robench.study.estimate import cache_path, estimate_suite, format_duration
 
-    def calibrating(task: str) -> None:
-        err_console.print(f"calibrating {task} (a short trial, cached afterwards) …")
+    def calibrating(task: str, detail: str) -> None:
+        # a task calibrated at two PPO settings says which, not the same line twice
+        at = f" at {detail}" if detail else ""
+        err_console.print(f"calibrating {task}{at} (a short trial, cached afterwards) …")
 
     est = estimate_suite(suite.trials, refresh=recalibrate, on_calibrate=calibrating)
-    parts = []
+    parts, said_here = [], set()
     for n in workers:
         here = format_duration(est.wall_seconds(n, here=True))
         if n <= est.cores:
             parts.append(f"≈ {here} on {n} worker{'s' * (n > 1)} here")
+            said_here.add(here)
         else:
             cluster = format_duration(est.wall_seconds(n, here=False))
-            parts.append(f"≈ {cluster} on {n} workers ({here} here, {est.cores} cores)")
+            parts.append(f"≈ {cluster} on {n} workers of a cluster")
+    if any(n > est.cores for n in workers):
+        # what this machine can do, said once (it read "4.8 days on 2 workers here, ≈ 3.6 h
+        # on 64 workers (4.8 days here, 2 cores)")
+        here = format_duration(est.wall_seconds(est.cores, here=True))
+        cores = plural(est.cores, "core")
+        parts[-1] += (
+            f" (this machine has {cores})" if here in said_here else f" (≈ {here} here, on {cores})"
+        )
     lines = [f"estimated wall time: {', '.join(parts)}"]
     by_task: dict[str, list] = {}
     for c in est.calibrations:
@@ -245,7 +283,7 @@ def _print_iterations(rows) -> None:
 
     from robench.report.render import print_fitted
 
-    header = ["task", "method", "k", "ep/it", "steps/it", "updates", "grad/it", "budget"]
+    header = ["task", "method", "k", "ep/it", "steps/it", "updates", "grad/it", "budget", "takes"]
     units = {"env_steps": "", "iterations": " it", "episodes": " ep"}
     body = []
     for r in rows:
@@ -261,6 +299,7 @@ def _print_iterations(rows) -> None:
                 ("≥" if r.at_least else "") + f"{r.iterations:,}",
                 f"{r.gradient_steps_per_iteration:,}",
                 f"{_compact(int(amount.replace(',', '')))}{unit}",
+                _compact(r.trial_env_steps),
             ]
         )
     print_fitted(
@@ -269,7 +308,7 @@ def _print_iterations(rows) -> None:
         body,
         "one iteration and the updates in the budget",
         keys=2,
-        justify=["left"] * 3 + ["right"] * 5,
+        justify=["left"] * 3 + ["right"] * 6,
         box=box.SIMPLE_HEAD,
         pad_edge=False,
         padding=(0, 1),
@@ -369,6 +408,7 @@ def run_command(
     s = _load(suite)
     try:
         filters = parse_only(_joined(only)) if only else None
+        selected = s.only(filters) if filters else s
     except SuiteError as exc:
         _fail(str(exc))
     from robench.study.runner import environment_note
@@ -377,7 +417,7 @@ def run_command(
     if note:
         err_console.print(f"[yellow]warning:[/] {note}", highlight=False, soft_wrap=True)
     if dry_run:
-        _print_trials(s.only(filters) if filters else s, results)
+        _print_trials(selected, results)
         return
     if workers is not None and workers < 1:
         _fail(f"--workers must be >= 1, got {workers}")
@@ -387,6 +427,12 @@ def run_command(
         _fail(f"--checkpoint-every must be >= 0 seconds, got {checkpoint_every}")
     if not log_every >= 0:
         _fail(f"--log-every must be >= 0 seconds, got {log_every}")
+    logdir = tensorboard
+    if logdir is None and s.model.tensorboard:
+        logdir = results / s.model.tensorboard
+    _check_folder("--results", results, results / s.name)
+    if logdir is not None:
+        _check_folder("--tensorboard", logdir)
     try:
         ex = make_executor(executor.value, workers, address)
         notes = ex.connect()  # a refused token or an unreachable cluster fails here, on one line
@@ -396,9 +442,6 @@ def run_command(
 
     for text in notes:  # escaped: an IPv6 address in brackets is markup to rich
         err_console.print(f"[yellow]warning:[/] {escape(text)}", highlight=False)
-    logdir = tensorboard
-    if logdir is None and s.model.tensorboard:
-        logdir = results / s.model.tensorboard
     try:
         with _StopOnTerm(), suite_progress(console, quiet, log_every) as progress:
             events = progress

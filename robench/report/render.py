@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from robench.report.names import method_label, task_label
+from robench.report.names import method_label, task_label, without_uor
 from robench.report.tables import Report, paper_tables, rank_agreement
 from robench.task import IN_RANGE, OUT_OF_RANGE
 from robench.words import plural
@@ -106,11 +106,13 @@ def provenance_text(report: Report) -> str | None:
     return text + "."
 
 
-def _title(metric: str) -> str:
-    if metric in METRIC_TITLES:
-        return METRIC_TITLES[metric]
-    worst_of = float(metric[1:]) + 1
-    return f"{metric}: expected worst of {worst_of:g} environments (UOR at the closest k)"
+def _title(metric: str, uor: bool = True) -> str:
+    """A metric table's title; ``uor=False``: without the k of UOR methods (there are none)."""
+    worst_of = float(metric[1:]) + 1 if metric not in METRIC_TITLES else 0
+    title = METRIC_TITLES.get(
+        metric, f"{metric}: expected worst of {worst_of:g} environments (UOR at the closest k)"
+    )
+    return title if uor else without_uor(title)
 
 
 def _fmt(x: float) -> str:
@@ -154,12 +156,13 @@ def _rows(report: Report, metric: str, with_paper: bool, bold) -> tuple[list[str
     paper = paper_tables() if with_paper else None
     header = ["method", *[task_label(t) for t in report.tasks]]
     body = []
+    best = {task: report.best_methods(metric, task, same=_fmt) for task in report.tasks}
     for method in report.methods:
         row = [_method_label(report, metric, method)]
         for task in report.tasks:
             cell = report.cell(metric, method, task)
             text = cell_text(cell)
-            if text and report.best(metric, task) == method:
+            if text and method in best[task]:  # every tied best, as the cells read
                 text = bold(text)
             if paper is not None:
                 p = _paper_cell(paper, metric, method, task)
@@ -167,11 +170,15 @@ def _rows(report: Report, metric: str, with_paper: bool, bold) -> tuple[list[str
                     text = f"{text} / paper {p}" if text else f"paper {p}"
             row.append(text)
         body.append(row)
-    if with_paper:
-        taus = rank_agreement(report, metric)
-        body.append(
-            ["Kendall τ vs paper", *[f"{taus[t]:+.2f}" if t in taus else "" for t in report.tasks]]
-        )
+    published = set() if paper is None else set(paper[paper.metric == metric]["task"])
+    if with_paper and published:  # no row where the paper has no such table (E_21)
+        taus = rank_agreement(report, metric)  # a cell without τ says why, never blank
+        why = {
+            t: "– (not in the paper)" if t not in published else "– (< 2 methods)"
+            for t in report.tasks
+        }
+        cells = [f"{taus[t]:+.2f}" if t in taus else why.get(t, "") for t in report.tasks]
+        body.append(["Kendall τ vs paper", *cells])
     return header, body
 
 
@@ -238,13 +245,12 @@ def print_fitted(
     """Print a table whose cells never wrap, at the console's width: as one table when it
     fits, else split into tables of as many value columns as fit, each repeating the
     ``keys`` leading columns (a wide method × task table becomes one table per few tasks).
-    ``justify``: per column, ``left`` or ``right``."""
+    ``justify``: per column, ``left`` or ``right``. The title and caption are lines of their
+    own at the console's width (at the table's, they wrapped mid-phrase: issue 37)."""
     from rich.table import Table
 
-    def build(columns: list[int], part_title: str, with_caption: bool) -> Table:
-        table = Table(title=part_title, title_justify="left", **table_options)
-        if with_caption and caption:
-            table.caption, table.caption_justify = caption, "left"
+    def build(columns: list[int]) -> Table:
+        table = Table(**table_options)
         for i in [*range(keys), *columns]:
             table.add_column(header[i], no_wrap=True, justify=justify[i] if justify else "left")
         for row in body:
@@ -257,13 +263,16 @@ def print_fitted(
     values = list(range(keys, len(header)))
     groups: list[list[int]] = []
     for j in values:
-        if groups and width(build([*groups[-1], j], title, False)) <= console.width:
+        if groups and width(build([*groups[-1], j])) <= console.width:
             groups[-1].append(j)
         else:
             groups.append([j])
     for n, columns in enumerate(groups):
         part = title if n == 0 else f"{title} (continued)"
-        console.print(build(columns, part, with_caption=n == len(groups) - 1))
+        console.print(part, style="table.title", highlight=False)
+        console.print(build(columns))
+    if caption:
+        console.print(caption, style="table.caption", highlight=False)
 
 
 def render_rich(report: Report, console, with_paper: bool = False, full: bool = True) -> None:
@@ -299,7 +308,7 @@ def render_rich(report: Report, console, with_paper: bool = False, full: bool = 
 def _render_rich_one(report: Report, console, with_paper: bool, full: bool = True) -> None:
     for metric in report.metrics:
         header, body = _rows(report, metric, with_paper, lambda s: f"[bold green]{s}[/]")
-        print_fitted(console, header, body, _title(metric))
+        print_fitted(console, header, body, _title(metric, report.has_uor))
     if full:
         header, body = _stats_rows(report, "E1")
         title = f"E_1: {_stat_name(report)} over seeds [95% bootstrap CI], P(improvement over DR-G)"
@@ -369,6 +378,7 @@ def _aggregate_metrics(report: Report) -> list[str]:
 
 def _aggregate_title(report: Report, metric: str) -> str:
     name = AGGREGATE_TITLES.get(metric, f"{metric} (UOR at the closest k)")
+    name = name if report.has_uor else without_uor(name)
     a = report.aggregate[report.aggregate.metric == metric]
     tasks = int(a["n_tasks"].max())
     return f"Across tasks: {name}, {tasks} task{'s' if tasks != 1 else ''}"
@@ -497,7 +507,7 @@ def _tables_markdown_one(report: Report, with_paper: bool, level: str) -> str:
     out = []
     for metric in report.metrics:
         out += [
-            f"{level} {_title(metric)}",
+            f"{level} {_title(metric, report.has_uor)}",
             "",
             _md_table(*_rows(report, metric, with_paper, lambda s: f"**{s}**")),
             "",
@@ -669,7 +679,7 @@ def _latex_one(report: Report, suffix: str) -> list[str]:
     out = []
     for metric in report.metrics:
         header, body = _rows(report, metric, False, lambda s: f"\\textbf{{{s}}}")
-        out.append(f"% {_title(metric)}{suffix}")
+        out.append(f"% {_title(metric, report.has_uor)}{suffix}")
         out.append("\\begin{tabular}{l" + "c" * (len(header) - 1) + "}")
         out.append("\\hline")
         out.append(" & ".join(header) + " \\\\ \\hline")
