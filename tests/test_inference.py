@@ -4,11 +4,10 @@ coverage of an interval."""
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 import pandas as pd
 import pytest
+from test_claims import frame  # the claims tests' report stand-in
 
 from robench import inference
 from robench.report.claims import Claim, assess_claims, holm_verdict
@@ -69,22 +68,12 @@ def test_the_reference_is_resampled_with_the_comparators_draws():
     assert np.ptp(b2) > np.ptp(b1)  # the reference's own spread widens the interval
 
 
-def _stand_in(scores: dict[str, dict[str, list[float]]], metric="E1") -> SimpleNamespace:
-    rows = [
-        {"test_set": "in-range", "metric": metric, "task": t, "method": m, "score": s}
-        for m, tasks in scores.items()
-        for t, values in tasks.items()
-        for s in values
-    ]
-    return SimpleNamespace(normalised=pd.DataFrame(rows), test_sets=["in-range"])
-
-
 def test_the_per_task_part_counts_tasks_against_every_comparator():
     """Three tasks: the UOR method beats both baselines clearly on a and b, loses on c. Each
     (3 needed) fails and is contradicted by c; most (2 needed) holds."""
     win, lose = [2.0, 2.1, 2.2], [0.0, 0.1, 0.2]
     base = [1.0, 1.1, 1.2]
-    report = _stand_in(
+    report = frame(
         {
             "uor": {"a": win, "b": win, "c": lose},
             "b1": {"a": base, "b": base, "c": base},
@@ -106,7 +95,7 @@ def test_the_per_task_part_counts_tasks_against_every_comparator():
 
 
 def test_a_fixed_comparator_stands_beside_the_strongest():
-    report = _stand_in(
+    report = frame(
         {
             "uor": {"a": [2.0, 2.1], "b": [2.0, 2.1]},
             "weak": {"a": [0.0, 0.1], "b": [0.0, 0.1]},

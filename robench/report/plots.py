@@ -549,6 +549,20 @@ def _pad_x(ax, values: np.ndarray) -> None:
     ax.set_xlim(low - pad, high + pad)
 
 
+def _interval_bars(ax, y, lo, hi, point, colors, with_ci) -> None:
+    """Each row's interval as a bar (only where it has one) and its point as a tick and dot."""
+    ax.barh(
+        y[with_ci],
+        (hi - lo)[with_ci],
+        left=lo[with_ci],
+        height=0.6,
+        color=np.array(colors)[with_ci],
+        alpha=0.6,
+    )
+    ax.vlines(point, y - 0.3, y + 0.3, color="black", lw=1.5)
+    ax.plot(point, y, "o", color="black", ms=3)
+
+
 def plot_aggregate_intervals(
     table: pd.DataFrame,
     out: str | Path,
@@ -587,16 +601,7 @@ def plot_aggregate_intervals(
     for ax, (col, name) in zip(axes[0], panels):
         lo, hi, point = (table[f"{col}{s}"].to_numpy(float) for s in ("_lo", "_hi", ""))
         colors = [f"C{i % 10}" for i in range(n)]
-        ax.barh(
-            y[with_ci],
-            (hi - lo)[with_ci],
-            left=lo[with_ci],
-            height=0.6,
-            color=np.array(colors)[with_ci],
-            alpha=0.6,
-        )
-        ax.vlines(point, y - 0.3, y + 0.3, color="black", lw=1.5)
-        ax.plot(point, y, "o", color="black", ms=3)
+        _interval_bars(ax, y, lo, hi, point, colors, with_ci)
         _pad_x(ax, np.concatenate([lo[with_ci], hi[with_ci], point]))
         ax.set_yticks(y, labels if ax is axes[0][0] else [""] * n)
         ax.set_title(name)
@@ -655,16 +660,7 @@ def plot_probability_of_improvement(
     y = np.arange(n)[::-1]
     lo, hi, point = (rows[c].to_numpy(float) for c in ("p_lo", "p_hi", "p_improve"))
     with_ci = _with_ci(rows)
-    ax.barh(
-        y[with_ci],
-        (hi - lo)[with_ci],
-        left=lo[with_ci],
-        height=0.6,
-        color=np.array(colors)[with_ci],
-        alpha=0.6,
-    )
-    ax.vlines(point, y - 0.3, y + 0.3, color="black", lw=1.5)
-    ax.plot(point, y, "o", color="black", ms=3)
+    _interval_bars(ax, y, lo, hi, point, colors, with_ci)
     ax.axvline(0.5, color="grey", ls="--", lw=1)
     ax.set_xlim(-0.05, 1.05)  # P = 0 and P = 1 off the frame, where they can be seen
     ax.set_xticks([0, 0.25, 0.5, 0.75, 1])
