@@ -136,20 +136,26 @@ def round_block(round_report, main_report, task: str = "half-cheetah") -> tuple[
                   md_table(header, body), ""]  # fmt: skip
     # k = 21 against k = 1, on its own target, at both round sizes
     wins = {a: {"E21": 0, "worst10": 0} for a in arms}
-    pairs = {a: 0 for a in arms}
+    rel: dict[str, list[float]] = {a: [] for a in arms}
+    pairs = 0
     for test_set in round_report.test_sets:
         body = []
         for method in UOR:
-            row = [method_label(method)]
+            row, both = [method_label(method)], True
+            cells = {}
             for metric in ("E21", "worst10"):
                 for a in ("16", "100"):
                     m = means[a]
                     lo = m.get((test_set, method, 1.0, metric), np.nan)
                     hi = m.get((test_set, method, 21.0, metric), np.nan)
-                    if np.isfinite(lo) and np.isfinite(hi):
-                        wins[a][metric] += int(hi > lo)
-                        pairs[a] += metric == "E21"
+                    cells[(metric, a)] = (lo, hi)
+                    both &= bool(np.isfinite(lo) and np.isfinite(hi))
                     row.append(f"{_num(lo)} → {_num(hi)}")
+            if both:  # a pair counts only where both round sizes have both k
+                pairs += 1
+                for (metric, a), (lo, hi) in cells.items():
+                    wins[a][metric] += int(hi > lo)
+                    rel[a].append((hi - lo) / abs(lo))
             base = [
                 means[a].get((test_set, "dr-g", -1.0, "worst10"), np.nan) for a in ("16", "100")
             ]
@@ -159,53 +165,67 @@ def round_block(round_report, main_report, task: str = "half-cheetah") -> tuple[
                   "worst 10% at 16: k=1 → 21", "worst 10% at 100: k=1 → 21",
                   "DR-G worst 10% at 16 / 100"]  # fmt: skip
         parts += [f"#### k = 21 against k = 1, {test_set}", "", md_table(header, body), ""]
-    n16, n100 = pairs["16"], pairs["100"]
+    shortfall = {a: float(np.mean(v)) if v else float("nan") for a, v in rel.items()}
     facts.update(
         {
             "round_seeds": ", ".join(str(s) for s in sorted(seeds)),
-            "round_pairs": f"{n100}",
+            "round_pairs": f"{pairs}",
             "round_wins_e21_100": f"{wins['100']['E21']}",
             "round_wins_worst10_100": f"{wins['100']['worst10']}",
             "round_wins_e21_16": f"{wins['16']['E21']}",
             "round_wins_worst10_16": f"{wins['16']['worst10']}",
         }
     )
-    facts["round_sentence"] = round_sentence(wins, n16, n100, ess)
+    facts["round_sentence"] = round_sentence(wins, pairs, shortfall, ess)
     return "\n".join(parts).strip(), facts
 
 
-def round_sentence(wins: dict, n16: int, n100: int, ess: dict) -> str:
-    """The round-size arm's answer, in words the counts carry."""
-    if not n100:
-        return "The round-size arm has no UOR method at both k = 1 and k = 21 yet."
-    big = wins["100"]["E21"] + wins["100"]["worst10"]
-    small = wins["16"]["E21"] + wins["16"]["worst10"]
-    e21 = [ess["100"].get((m, 21.0)) for m in UOR]
-    e16 = [ess["16"].get((m, 21.0)) for m in UOR]
-    rest = [f"{v:.1f}" for v in e21 if v is not None]
-    rest16 = [f"{v:.1f}" for v in e16 if v is not None]
+def _percent(x: float) -> str:
+    return f"{x:+.0%}".replace("-", "−") if np.isfinite(x) else "–"
+
+
+def round_sentence(wins: dict, pairs: int, shortfall: dict, ess: dict) -> str:
+    """The round-size arm's answer, in words the counts and the mean relative gap carry:
+    ``wins[a][metric]``, k = 21 above k = 1 at round size ``a`` (``"16"``, ``"100"``) over
+    the ``pairs`` (method, test set) trained at both sizes; ``shortfall[a]``, the mean of
+    (k=21 − k=1) / |k=1| over those pairs and both metrics."""
+    if not pairs:
+        return (
+            "No UOR method has both k = 1 and k = 21 at both round sizes yet: the arm "
+            "answers nothing so far."
+        )
+    per_method = [
+        f"{method_label(m)} {ess['16'][(m, 21.0)]:.1f} → {ess['100'][(m, 21.0)]:.1f}"
+        for m in UOR
+        if (m, 21.0) in ess["16"] and (m, 21.0) in ess["100"]
+    ]
     where = (
-        f"With about {' and '.join(rest)} effective episodes per update at k = 21 instead of "
-        f"{' and '.join(rest16)} (DB-UOR and DF-UOR), "
-        if rest and rest16
+        f"The k = 21 weights rested on more effective episodes per update at the paper's round "
+        f"({', '.join(per_method)}, from 16 to 100 episodes per iteration). "
+        if per_method
         else ""
     )
-    verb = (
-        "more often than" if big > small else "as often as" if big == small else "less often than"
-    )
-    reading = (
-        "so the larger round moved k = 21 toward its own target"
-        if big > small
-        else "so the larger round did not move k = 21 toward its own target"
-    )
-    reached = big == 2 * n100
+    big = wins["100"]["E21"] + wins["100"]["worst10"]
+    small = wins["16"]["E21"] + wins["16"]["worst10"]
+    s100, s16 = shortfall["100"], shortfall["16"]
+    if big == 2 * pairs:
+        reading = "at the paper's round k = 21 reached its own target in every pair"
+    elif big > small:
+        reading = "the larger round moved k = 21 toward its own target"
+    elif s100 > s16:
+        reading = (
+            "the larger round narrowed k = 21's shortfall on its own target, but did not reverse it"
+        )
+    else:
+        reading = "the larger round did not move k = 21 toward its own target"
     return (
-        f"{where}the k = 21 policy beat the k = 1 policy on E_21 in {wins['100']['E21']} of "
-        f"{n100} (method, test set) pairs and on the worst 10% in {wins['100']['worst10']} of "
-        f"{n100} at the paper's round, {verb} at 16 episodes with the same seeds and number of "
-        f"updates ({wins['16']['E21']} and {wins['16']['worst10']} of {n16}): {reading}"
-        + ("; there it reached it in every pair" if reached else "")
-        + ". Three seeds: this describes the arm; it tests nothing."
+        f"{where}On the {pairs} (method, test set) pairs trained at both round sizes, the k = 21 "
+        f"policy beat the k = 1 policy on E_21 in {wins['100']['E21']} and on the worst 10% in "
+        f"{wins['100']['worst10']} at the paper's round, against {wins['16']['E21']} and "
+        f"{wins['16']['worst10']} at 16 episodes with the same seeds and number of updates; "
+        f"its mean gap to k = 1 on its own target was {_percent(s100)} at 100 episodes against "
+        f"{_percent(s16)} at 16. So {reading}. Three seeds: this describes the arm; it tests "
+        "nothing."
     )
 
 

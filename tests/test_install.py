@@ -152,8 +152,8 @@ def bare_venv(tmp_path_factory) -> Path:
     venv = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
     done = subprocess.run(
-        [str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet",
-         "-c", str(_constraints(tmp)), str(wheel)],
+        [str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "--timeout", "60",
+         "--retries", "3", "-c", str(_constraints(tmp)), str(wheel)],
         capture_output=True, text=True, timeout=1200,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
@@ -169,6 +169,7 @@ def _run(venv: Path, *args: str, cwd: Path) -> subprocess.CompletedProcess:
     )  # fmt: skip
 
 
+@pytest.mark.timeout(1500)  # the install reaches the package index: room for a slow answer
 def test_a_bare_install_prints_every_help_and_runs_a_tiny_suite(bare_venv, tmp_path):
     """No extras, no repository on the path: what a user who adds robench to their own
     environment gets."""

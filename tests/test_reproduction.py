@@ -204,10 +204,14 @@ def test_the_round_block_counts_k21_against_k1_and_words_what_the_counts_say():
     text, facts = arms.round_block(report, report)
     assert "#### k = 21 against k = 1, in-range" in text
     assert facts["round_wins_e21_100"] == facts["round_wins_e21_16"]
-    assert "as often as at 16 episodes" in facts["round_sentence"]
     assert "did not move k = 21 toward its own target" in facts["round_sentence"]
+    no_ess = {"100": {}, "16": {}}
     wins = {"100": {"E21": 3, "worst10": 2}, "16": {"E21": 0, "worst10": 1}}
-    assert "moved k = 21 toward" in arms.round_sentence(wins, 4, 4, {"100": {}, "16": {}})
+    gaps = {"100": -0.1, "16": -0.3}
+    assert "moved k = 21 toward" in arms.round_sentence(wins, 4, gaps, no_ess)
+    none = {"100": {"E21": 0, "worst10": 0}, "16": {"E21": 0, "worst10": 0}}
+    narrowed = arms.round_sentence(none, 2, gaps, no_ess)
+    assert "narrowed k = 21's shortfall" in narrowed and "−10% at 100 episodes" in narrowed
 
 
 def test_the_rule_selection_is_disclosed_with_its_training_curve_check():
