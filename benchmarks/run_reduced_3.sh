@@ -10,4 +10,5 @@ set -u
 cd "$(dirname "$0")/.."
 export EVERY=${EVERY:-120}
 benchmarks/run_study.sh suites/reduced-round.yaml reduced-round || exit $?
-exec benchmarks/run_study.sh suites/reduced.yaml reduced-2 seed=8
+# the suite file gained 132 trials since its store's plan was written: --replace takes it
+REPLACE=1 exec benchmarks/run_study.sh suites/reduced.yaml reduced-2 seed=8

@@ -5,7 +5,8 @@
 #   benchmarks/run_study.sh SUITE_FILE SUITE_NAME [FIRST_FILTER]
 # FIRST_FILTER (an --only filter, e.g. task=hopper,task=half-cheetah) runs those trials first.
 # Environment: ROBENCH, WORKERS (2), EVERY (seconds between commits, 300), ONLY (an --only
-# filter: run those trials and stop).
+# filter: run those trials and stop), REPLACE (1: --replace, when the suite file gained trials
+# since its store was written; a trial no longer planned stays on disk).
 # To stop it: kill the driver, `pkill -TERM -f "robench run $SUITE_FILE"` (a background job
 # ignores SIGINT); it stops its workers, this script commits what is done and exits.
 set -u
@@ -21,7 +22,10 @@ commit() {
   git commit -q -m "$SUITE reproduction: $n trials done (committed as the run goes)" -- "$STORE/$SUITE" \
     >/dev/null 2>&1 && echo "$(date -u +%H:%M:%S) committed $n trials"
 }
-run() { "$ROBENCH" run "$SUITE_FILE" --results "$STORE" --workers "${WORKERS:-2}" "$@"; }
+run() {
+  "$ROBENCH" run "$SUITE_FILE" --results "$STORE" --workers "${WORKERS:-2}" \
+    ${REPLACE:+--replace} "$@"
+}
 start=$(date +%s)
 if [ -n "${ONLY:-}" ]; then run --only "$ONLY" &
 elif [ -n "$FIRST" ]; then (run --only "$FIRST" && run) &
