@@ -55,7 +55,7 @@ def test_the_reference_stores_were_made_under_the_declared_environment():
     from robench.record import TrialRecord
     from robench.versions import CORE_VERSION
 
-    for store in ("reduced-2", "reduced-budget"):
+    for store in ("reduced-2", "reduced-budget", "reduced-round"):
         paths = sorted((ROOT / "results" / "reference" / store).glob("*/trial.json"))
         assert paths
         for p in paths:

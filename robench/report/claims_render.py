@@ -181,9 +181,10 @@ VERDICT_COLORS = {
 
 
 def plot_claims(table: pd.DataFrame, out, *, labels=None, margins=None, title: str | None = None):
-    """The claims table as a forest plot: per row, the IQM difference with its 95% interval,
-    coloured by verdict, a solid line at no difference and a dotted one at each non-inferiority
-    margin.
+    """The claims table as a forest plot: per row (method, comparator, metric and test set),
+    the IQM difference with its 95% interval, coloured by verdict (a hollow point where Holm's
+    correction withdraws it), a solid line at no difference and a dotted one at each
+    non-inferiority margin.
 
     Args:
         table: :func:`assess_claims`' result (one row per claim, test set and method).
@@ -205,29 +206,45 @@ def plot_claims(table: pd.DataFrame, out, *, labels=None, margins=None, title: s
     labels = labels or {}
     plt = _plt()
     n = len(table)
-    fig, ax = plt.subplots(figsize=(8.0, 1.4 + 0.42 * n), dpi=100, layout="constrained")
+    fig, ax = plt.subplots(figsize=(8.0, 1.6 + 0.36 * n), dpi=100, layout="constrained")
     y = np.arange(n)[::-1]
-    for yi, r in zip(y, table.itertuples()):
+    holm = table["verdict_holm"] if "verdict_holm" in table else table["verdict"]
+    for yi, r, h in zip(y, table.itertuples(), holm):
         color = VERDICT_COLORS.get(r.verdict, "black")
         ax.hlines(yi, r.diff_lo, r.diff_hi, color=color, lw=3, alpha=0.7)
-        ax.plot([r.diff], [yi], "o", color=color, markersize=5)
+        kept = h == r.verdict  # hollow: Holm's correction withdraws the verdict
+        ax.plot([r.diff], [yi], "o", color=color, markersize=6,
+                markerfacecolor=color if kept else "white")  # fmt: skip
         margin = (margins or {}).get(r.claim)
         if margin:
             ax.vlines(-margin, yi - 0.4, yi + 0.4, color="grey", ls=":", lw=1)
     ax.axvline(0.0, color="black", lw=0.8)
+    metric = {"E0": "E_0", "E1": "E_1", "E21": "E_21", "worst10": "worst 10%"}
     names = [
-        f"{labels.get(r.method, r.method)} vs {labels.get(r.comparator, r.comparator)}: "
-        f"{r.claim} ({r.test_set})"
+        f"{labels.get(r.method, r.method)} vs {labels.get(r.comparator, r.comparator)}, "
+        f"{metric.get(r.metric, r.metric)}, {r.test_set}"
         for r in table.itertuples()
     ]
     ax.set_yticks(y, names, fontsize=8)
-    ax.set_xlabel("IQM difference of normalised scores (95% CI); > 0 favours the claim")
+    ax.set_xlabel("IQM difference of normalised scores, 95% CI (> 0 favours the claim)")
     handles = [
         plt.Line2D([], [], color=c, lw=3, label=v)
         for v, c in VERDICT_COLORS.items()
         if v in set(table["verdict"])
     ]
-    ax.legend(handles=handles, fontsize=8, loc="best")
+    if (holm != table["verdict"]).any():
+        handles.append(
+            plt.Line2D(
+                [],
+                [],
+                color="grey",
+                marker="o",
+                markerfacecolor="white",
+                lw=0,
+                label="withdrawn by Holm",
+            )
+        )
+    ax.legend(handles=handles, fontsize=8, loc="lower left", framealpha=0.9)
     ax.set_title(title or "The claims, across tasks")
     fig.savefig(out)
     plt.close(fig)
