@@ -7,6 +7,7 @@ spec always lands in the same place and a changed one never overwrites another's
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -29,7 +30,15 @@ from robench.record import record_text
 from robench.task import IN_RANGE
 from robench.versions import CORE_VERSION, Versions
 
-__all__ = ["EvalConfig", "TrialResult", "TrialSpec", "provenance", "run_trial", "write_atomic"]
+__all__ = [
+    "EvalConfig",
+    "TrialResult",
+    "TrialSpec",
+    "folder_problem",
+    "provenance",
+    "run_trial",
+    "write_atomic",
+]
 
 # The metrics every trial.json summarises (the paper's tables), from eval.csv.
 SUMMARY_KS = (0, 1, 21)
@@ -263,6 +272,44 @@ class TrialSpec:
         return hashlib.sha256(canonical.encode()).hexdigest()[:12]
 
 
+VALIDATION_KEYS = ("validation_E0", "validation_E1", "validation_worst10")
+"""What a curve row carries when its iteration measured a held-out point (with
+``validation_env_steps``): the point's E_0, E_1 and worst 10%, so that a tracker shows the
+held-out curve as training goes (issue 37: TensorBoard got it at the end only)."""
+
+
+def _with_validation(curve, callback: Callable[[dict[str, Any]], None] | None):
+    """A training callback and an observer for :func:`robench.ppo.trainer.train`: each
+    iteration's row is held until the observer has run (right after it, in the same
+    iteration), then passed on, with the held-out point's metrics when one was measured. The
+    curve itself, the training and its numbers are untouched."""
+    pending: list[dict[str, Any]] = []
+
+    def hold(row: dict[str, Any]) -> None:
+        pending.append(row)
+
+    def observe(policy, progress: float, env_steps: int, iterations: int) -> None:
+        before = curve.measured
+        curve.observe(policy, progress, env_steps, iterations)
+        row = pending.pop() if pending else None
+        if row is None or callback is None:
+            return
+        if curve.measured > before:
+            import numpy as np
+
+            returns = np.array([r["return"] for r in curve.rows if r["point"] >= before])
+            row = {
+                **row,
+                "validation_env_steps": int(env_steps),
+                "validation_E0": metrics.uor(returns, 0.0),
+                "validation_E1": metrics.uor(returns, 1.0),
+                "validation_worst10": metrics.worst_fraction(returns, 0.1),
+            }
+        callback(row)
+
+    return hold, observe
+
+
 def _versions(method, task) -> Versions:
     return Versions(core=CORE_VERSION, method=int(type(method).version), task=int(task.version))
 
@@ -421,6 +468,10 @@ def run_trial(
             meta["validation"] = curve.rows
         on_checkpoint(ckpt.dumps({**training_state, "meta": meta}))
 
+    train_callback, observer = callback, None
+    if curve is not None:
+        train_callback, observer = _with_validation(curve, callback)
+
     with single_threaded():
         t0 = time.perf_counter()
         result = train(
@@ -430,11 +481,11 @@ def run_trial(
             spec.budget,
             spec.seed,
             report_k=spec.report_k,
-            callback=callback,
+            callback=train_callback,
             checkpoint=save if on_checkpoint is not None else None,
             checkpoint_every_s=checkpoint_every_s,
             resume=state,
-            observer=None if curve is None else curve.observe,
+            observer=observer,
         )
         train_s = time.perf_counter() - t0
         frames = []
@@ -523,6 +574,41 @@ def write_atomic(path: Path, data: bytes | str) -> None:
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
+
+
+def folder_problem(path: str | Path) -> str | None:
+    """Why files cannot be written into the folder ``path`` (created if missing), as a phrase
+    such as ``"afile is a file, not a folder"``; None when they can. It tries: a folder it had
+    to create for the test, and the file it wrote there, are removed again, so that the check
+    leaves nothing behind. Run before any training, so that a bad path costs no trial
+    (issue 37: these were tracebacks, one after the trial had trained)."""
+    import tempfile
+
+    path = Path(path)
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing.exists() and not existing.is_dir():
+        return f"{existing} is a file, not a folder"
+    created: list[Path] = []
+    what, where = "create", path
+    try:
+        for folder in reversed([path, *path.parents]):
+            if not folder.exists():
+                where = folder
+                folder.mkdir()
+                created.append(folder)
+        what, where = "write in", path
+        fd, probe = tempfile.mkstemp(prefix=".robench-write-test", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return f"cannot {what} {where} ({exc.strerror or type(exc).__name__})"
+    finally:
+        for folder in reversed(created):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+    return None
 
 
 def write_trial(result: TrialResult, out_dir: str | Path) -> Path:

@@ -19,6 +19,7 @@ It also holds :class:`Report` (the tidy result that the other report modules fil
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
@@ -129,15 +130,84 @@ def _planned(root: Path, suite: str, trials: pd.DataFrame) -> tuple[pd.DataFrame
                 "`robench run` trains them again."
             )
         if "versions" in listed:
-            done = listed[listed["status"] == "done"]
-            versions = done["versions"].fillna("unknown versions").unique()
-            if len(versions) > 1:
-                notes.append(
-                    f"the finished trials ran under {len(versions)} sets of declared versions "
-                    f"({'; '.join(sorted(map(str, versions)))}); `robench run --rerun-stale` "
-                    "retrains those whose versions are not the current ones."
-                )
+            note = _stale_note(listed[listed["status"] == "done"], manifest)
+            if note:
+                notes.append(note)
+        if "env_steps" in listed:
+            note = _overshoot_note(listed[listed["status"] == "done"], manifest)
+            if note:
+                notes.append(note)
     return planned, notes
+
+
+def _overshoot_note(done: pd.DataFrame, manifest: dict[str, Any] | None) -> str | None:
+    """How far the finished trials of an env-step budget went past it (the last iteration
+    runs whole, issue 37): the median and the most, or None when none went past."""
+    if manifest is None:
+        return None
+    past = []
+    for r in done.itertuples():
+        budget = (manifest["trials"].get(r.trial_id) or {}).get("budget") or {}
+        amount = budget.get("env_steps") if isinstance(budget, dict) else None
+        if isinstance(amount, (int, float)) and amount > 0 and r.env_steps == r.env_steps:
+            past.append((float(r.env_steps) / amount - 1, r.trial_id, int(r.env_steps), amount))
+    if not past or max(p for p, *_ in past) <= 0:
+        return None
+    most, tid, steps, amount = max(past)
+    median = float(np.median([p for p, *_ in past]))
+    return (
+        f"the trials ran past their env-step budgets by {median:.0%} (median) and at most "
+        f"{most:.0%} ({tid}: {steps:,} env steps of {int(amount):,}): the last iteration "
+        "always runs whole (docs/suites.md)."
+    )
+
+
+def _current_versions(spec: dict[str, Any]) -> str | None:
+    """The declared versions a trial's spec runs under in this checkout, described as the
+    store describes a record's; None when that cannot be known without running code (a
+    method or task that only a plugin provides: a report never runs a plugin)."""
+    from robench.api import make_task
+    from robench.method import make_method
+    from robench.versions import CORE_VERSION, Versions
+
+    try:
+        method = make_method(spec["method"], spec.get("method_config") or {})
+        task = make_task(spec["task"])
+    except Exception:  # unknown here (a plugin's name) or no longer valid
+        return None
+    return Versions(CORE_VERSION, int(type(method).version), int(task.version)).describe()
+
+
+def _stale_note(done: pd.DataFrame, manifest: dict[str, Any] | None) -> str | None:
+    """The finished trials whose declared versions are not the current ones for their method
+    and task, or unknown, with what they ran under; None when there are none. Versions that
+    differ between methods are no news (issue 37: a fresh store of UOR at method version 1
+    beside baselines at 0 was said to mix two sets): only a trial `robench run --rerun-stale`
+    would retrain is."""
+    if manifest is None:
+        return None
+    stale: dict[tuple[str, str], list[str]] = {}
+    for r in done.itertuples():
+        spec = manifest["trials"].get(r.trial_id)
+        current = None if spec is None else _current_versions(spec)
+        if current is None:
+            continue
+        recorded = r.versions if isinstance(r.versions, str) else None
+        if recorded != current:
+            key = (recorded or "unknown versions", current)
+            stale.setdefault(key, []).append(f"{spec['method']} on {spec['task']}")
+    if not stale:
+        return None
+    n = sum(len(v) for v in stale.values())
+    groups = [
+        f"{', '.join(dict.fromkeys(who))}: {was}, now {now}"
+        for (was, now), who in sorted(stale.items())
+    ]
+    return (
+        f"{plural(n, 'finished trial')} ran under other declared versions than this "
+        f"checkout's for {'its' if n == 1 else 'their'} method and task ({'; '.join(groups)}); "
+        "`robench run --rerun-stale` retrains them."
+    )
 
 
 def trial_scores(
@@ -276,6 +346,24 @@ class Report:
         t = t[(t.metric == metric) & (t.task == task)]
         t = t[t["n"] > 0]
         return None if t.empty else str(t.loc[t["mean"].idxmax(), "method"])
+
+    def best_methods(
+        self, metric: str, task: str, same: Callable[[float], str] = repr
+    ) -> list[str]:
+        """Every method whose mean ties the highest in a column, in the report's order: ties
+        as ``same`` writes a mean (a table passes its own format, so that two cells that read
+        alike are both marked; issue 37: of three methods at 1000.0 only the first was)."""
+        t = self._in(self.table, None)
+        t = t[(t.metric == metric) & (t.task == task) & (t["n"] > 0)]
+        if t.empty:
+            return []
+        top = same(float(t["mean"].max()))
+        return [str(r.method) for r in t.itertuples() if same(float(r.mean)) == top]
+
+    @property
+    def has_uor(self) -> bool:
+        """Whether any method of the report was trained at a preference degree k."""
+        return bool(self.table["train_k"].notna().any()) if "train_k" in self.table else False
 
     def for_test_set(self, name: str) -> Report:
         """The same report restricted to one test set (what a renderer prints per set)."""
