@@ -36,16 +36,13 @@ def num(x: float) -> str:
     return text.replace("-", "−")
 
 
-_num = num
-
-
 def _pm(values: pd.Series) -> str:
     v = values.to_numpy(float)
     if v.size == 0:
         return "–"
     if v.size == 1:
-        return _num(v[0])
-    return f"{_num(v.mean())} ± {_num(v.std(ddof=1))}"
+        return num(v[0])
+    return f"{num(v.mean())} ± {num(v.std(ddof=1))}"
 
 
 def _label(method: str, k) -> str:
@@ -150,7 +147,7 @@ def round_block(round_report, main_report, task: str = "half-cheetah") -> tuple[
                     hi = m.get((test_set, method, 21.0, metric), np.nan)
                     cells[(metric, a)] = (lo, hi)
                     both &= bool(np.isfinite(lo) and np.isfinite(hi))
-                    row.append(f"{_num(lo)} → {_num(hi)}")
+                    row.append(f"{num(lo)} → {num(hi)}")
             if both:  # a pair counts only where both round sizes have both k
                 pairs += 1
                 for (metric, a), (lo, hi) in cells.items():
@@ -159,7 +156,7 @@ def round_block(round_report, main_report, task: str = "half-cheetah") -> tuple[
             base = [
                 means[a].get((test_set, "dr-g", -1.0, "worst10"), np.nan) for a in ("16", "100")
             ]
-            row.append(" / ".join(_num(b) for b in base))
+            row.append(" / ".join(num(b) for b in base))
             body.append(row)
         header = ["method", "E_21 at 16: k=1 → 21", "E_21 at 100: k=1 → 21",
                   "worst 10% at 16: k=1 → 21", "worst 10% at 100: k=1 → 21",

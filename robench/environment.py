@@ -34,6 +34,7 @@ __all__ = [
     "main",
     "mismatch_line",
     "mixed_line",
+    "recorded_sets",
 ]
 
 NUMERIC_PACKAGES = ("mujoco", "numpy", "gymnasium")
@@ -94,6 +95,12 @@ def _describe(key: tuple) -> str:
     return ", ".join(f"{n} {v}" for n, v in key)
 
 
+def recorded_sets(provenances: Iterable[Mapping[str, Any]]) -> dict[str, int]:
+    """``{"mujoco 4.0.1, numpy 2.4.6, gymnasium 1.4.0": trials, …}``, most trials first, over
+    the records that name any of :data:`NUMERIC_PACKAGES`."""
+    return {_describe(key): n for key, n in _recorded(provenances).most_common()}
+
+
 def mismatch_line(
     provenances: Iterable[Mapping[str, Any]], current: Mapping[str, Any] | None = None
 ) -> str | None:
@@ -123,10 +130,10 @@ def mismatch_line(
 def mixed_line(provenances: Iterable[Mapping[str, Any]]) -> str | None:
     """One line when the trials (their ``provenance`` dicts) were made under more than one set
     of numeric package versions; None when they share one."""
-    seen = _recorded(provenances)
+    seen = recorded_sets(provenances)
     if len(seen) < 2:
         return None
-    groups = "; ".join(f"{_describe(key)}: {n}" for key, n in seen.most_common())
+    groups = "; ".join(f"{name}: {n}" for name, n in seen.items())
     return (
         f"the trials pooled here ran under {len(seen)} sets of simulator/numpy/gymnasium "
         f"versions ({groups}); their numbers may differ in round-off"

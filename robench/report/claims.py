@@ -166,13 +166,21 @@ def _frame(report: Report, test_set: str, metric: str) -> pd.DataFrame:
     return n[(n.test_set == test_set) & (n.metric == metric)]
 
 
-def _raw(frame: pd.DataFrame, method: str, min_runs: int) -> dict[str, np.ndarray]:
-    """Per task (with at least ``min_runs``), the raw values of a method's runs (the
-    normalised scores where a stand-in report has no raw ``value``)."""
-    column = "value" if "value" in frame else "score"
+def _runs(frame: pd.DataFrame, method: str, min_runs: int, column: str) -> dict[str, np.ndarray]:
+    """Per task (with at least ``min_runs``), a method's runs of ``column``."""
     rows = frame[frame.method == method]
     out = {t: g[column].to_numpy(float) for t, g in rows.groupby("task", sort=True)}
     return {t: v for t, v in out.items() if len(v) >= min_runs}
+
+
+def _raw(frame: pd.DataFrame, method: str, min_runs: int) -> dict[str, np.ndarray]:
+    """The raw values of a method's runs (the normalised scores where a stand-in report has no
+    raw ``value``)."""
+    return _runs(frame, method, min_runs, "value" if "value" in frame else "score")
+
+
+def _scores(frame: pd.DataFrame, method: str, min_runs: int) -> dict[str, np.ndarray]:
+    return _runs(frame, method, min_runs, "score")
 
 
 def _references(
@@ -248,12 +256,6 @@ def _test_strongest(frame: pd.DataFrame, claim: Claim, mine: dict, min_runs: int
         if iqm > best_iqm:
             best, best_iqm = rival, iqm
     return best
-
-
-def _scores(frame: pd.DataFrame, method: str, min_runs: int) -> dict[str, np.ndarray]:
-    rows = frame[frame.method == method]
-    out = {t: g["score"].to_numpy(float) for t, g in rows.groupby("task", sort=True)}
-    return {t: v for t, v in out.items() if len(v) >= min_runs}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -485,12 +487,11 @@ def claims_coverage(
     across = inference.interval_coverage(
         pools, seeds, inference.iqm_difference_of, sims=sims, reps=reps, seed=seed
     )
-    first = sorted(pools)[0]
     per_task = float(np.mean([
         inference.interval_coverage({t: pools[t]}, seeds, inference.mean_difference_of,
                                     sims=sims // 2, reps=reps, seed=seed + 1)
         for t in sorted(pools)
-    ])) if first else float("nan")  # fmt: skip
+    ]))  # fmt: skip
     return {"across": across, "per_task": per_task, "seeds": seeds, "tasks": len(pools)}
 
 

@@ -26,7 +26,6 @@ def trial_provenance(planned: pd.DataFrame) -> dict[str, Any]:
     done = planned[planned["status"] == "done"]
     cores, sources, packages, commits, dates = Counter(), Counter(), Counter(), Counter(), []
     plugins: Counter = Counter()
-    envs: Counter = Counter()
     provenances = []
     for path in done["path"]:
         record = TrialRecord.read_or_none(path)
@@ -37,9 +36,6 @@ def trial_provenance(planned: pd.DataFrame) -> dict[str, Any]:
         sources[str((record and record.source_hash) or "unrecorded")] += 1
         packages[str(packages_seen.get("robench") or "unrecorded")] += 1
         provenances.append(prov)
-        numeric = [(n, packages_seen.get(n)) for n in environment.NUMERIC_PACKAGES]
-        numeric = [f"{n} {v}" for n, v in numeric if isinstance(v, str)]
-        envs[", ".join(numeric) or "unrecorded"] += 1
         commits[str(prov.get("git_commit") or "unrecorded")] += 1
         if isinstance(prov.get("date"), str):
             dates.append(prov["date"])
@@ -54,8 +50,17 @@ def trial_provenance(planned: pd.DataFrame) -> dict[str, Any]:
         "robench": dict(packages.most_common()),
         "git_commits": dict(commits.most_common()),
         "plugins": dict(plugins.most_common()),
-        "environments": dict(envs.most_common()),
+        "environments": _environments(provenances),
         "environment_mixed": environment.mixed_line(provenances),
         "first": min(dates) if dates else None,
         "last": max(dates) if dates else None,
     }
+
+
+def _environments(provenances: list) -> dict[str, int]:
+    """The numeric versions' sets with their trials, ``unrecorded`` for records without any."""
+    from robench import environment
+
+    sets = environment.recorded_sets(provenances)
+    unrecorded = len(provenances) - sum(sets.values())
+    return {**sets, "unrecorded": unrecorded} if unrecorded else sets
