@@ -450,10 +450,12 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f.update(selection)
     complete = f["study_state"] == f["budget_state"] == f["round_state"] == "complete"
     f["status_reading"] = (
-        "Every number in the tables below is of these finished trials."
+        "Every measured number in the tables below is of these finished trials; the paper's "
+        "values and the learning anchor are the two exceptions named above."
         if complete
-        else "While a study runs, every number in the tables below is of the trials finished "
-        "so far."
+        else "While a study runs, every measured number in the tables below is of the trials "
+        "finished so far; the paper's values and the learning anchor are the two exceptions "
+        "named above."
     )
     f["status_rerun"] = (
         "All three stores are complete: `robench run suites/reduced.yaml --results "
