@@ -32,6 +32,20 @@ def test_a_table_that_fits_is_one_table_and_a_wide_one_splits_by_columns():
     assert text.count("DB-UOR (k=21)") >= 2 and "a title (continued)" in text
 
 
+def test_a_column_too_wide_even_alone_wraps_between_words_and_keeps_every_character():
+    sentence = "contradicted: holds on 1 of 4 tasks (needs 3); point favours vs DR-U 1/4; DR-G 1/4"
+    header = ["set", "method", "verdict", "per task"]
+    body = [["out-of-range", "DB-UOR", "not supported", sentence]]
+    lines = _render(60, header, body, keys=2)
+    assert all(len(ln) <= 60 for ln in lines) and "…" not in "".join(lines)
+    text = "\n".join(lines)
+    assert "out-of-range" in text and "not supported" in text  # the keys and short cells whole
+    words = " ".join(ln.strip("│ ") for ln in lines if "│" in ln)
+    for word in sentence.split():  # wrapped between words: every word arrives whole
+        assert word in words.split(), word
+    assert len([ln for ln in lines if "point" in ln or "favours" in ln]) >= 1
+
+
 def test_check_and_report_print_whole_names_at_80_columns(tmp_path):
     suite = tmp_path / "s.yaml"
     suite.write_text(

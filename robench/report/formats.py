@@ -29,14 +29,22 @@ def print_fitted(
     """Print a table whose cells never wrap, at the console's width: as one table when it
     fits, else split into tables of as many value columns as fit, each repeating the
     ``keys`` leading columns (a wide method × task table becomes one table per few tasks).
+    A value column too wide to fit beside the keys even alone (a sentence, such as a claim's
+    per-task verdict) is the one that wraps, between words, so that no cell loses characters.
     ``justify``: per column, ``left`` or ``right``. The title and caption are lines of their
     own at the console's width (at the table's, they wrapped mid-phrase: issue 37)."""
     from rich.table import Table
 
-    def build(columns: list[int]) -> Table:
+    def build(columns: list[int], wrap: bool = False) -> Table:
         table = Table(**table_options)
         for i in [*range(keys), *columns]:
-            table.add_column(header[i], no_wrap=True, justify=justify[i] if justify else "left")
+            wraps = wrap and i >= keys
+            table.add_column(
+                header[i],
+                no_wrap=not wraps,
+                overflow="fold" if wraps else "ellipsis",
+                justify=justify[i] if justify else "left",
+            )
         for row in body:
             table.add_row(*[row[i] for i in [*range(keys), *columns]])
         return table
@@ -54,7 +62,8 @@ def print_fitted(
     for n, columns in enumerate(groups):
         part = title if n == 0 else f"{title} (continued)"
         console.print(part, style="table.title", highlight=False)
-        console.print(build(columns))
+        alone_too_wide = len(columns) == 1 and width(build(columns)) > console.width
+        console.print(build(columns, wrap=alone_too_wide))
     if caption:
         console.print(caption, style="table.caption", highlight=False)
 
