@@ -450,13 +450,11 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f.update(selection)
     complete = f["study_state"] == f["budget_state"] == f["round_state"] == "complete"
     f["status_reading"] = (
-        "Every measured number in the tables below is of these finished trials; the paper's "
-        "values and the learning anchor are the two exceptions named above."
+        "Every measured number in the tables below is of these finished trials"
         if complete
         else "While a study runs, every measured number in the tables below is of the trials "
-        "finished so far; the paper's values and the learning anchor are the two exceptions "
-        "named above."
-    )
+        "finished so far"
+    ) + "; the paper's values and the learning anchor are the two exceptions named above."
     f["status_rerun"] = (
         "All three stores are complete: `robench run suites/reduced.yaml --results "
         "results/reference --dry-run` (and the same for `suites/reduced-round.yaml` and "

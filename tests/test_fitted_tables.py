@@ -43,7 +43,6 @@ def test_a_column_too_wide_even_alone_wraps_between_words_and_keeps_every_charac
     words = " ".join(ln.strip("│ ") for ln in lines if "│" in ln)
     for word in sentence.split():  # wrapped between words: every word arrives whole
         assert word in words.split(), word
-    assert len([ln for ln in lines if "point" in ln or "favours" in ln]) >= 1
 
 
 def test_check_and_report_print_whole_names_at_80_columns(tmp_path):

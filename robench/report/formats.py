@@ -38,7 +38,7 @@ def print_fitted(
     def build(columns: list[int], wrap: bool = False) -> Table:
         table = Table(**table_options)
         for i in [*range(keys), *columns]:
-            wraps = wrap and i >= keys
+            wraps = wrap and i >= keys  # "fold": a word longer than the column still shows whole
             table.add_column(
                 header[i],
                 no_wrap=not wraps,
