@@ -131,30 +131,33 @@ def committed():
     return build_report(store, n_resamples=200)
 
 
-def test_the_k_effect_row_is_the_art_slope_of_the_pooled_eval_files(committed):
-    """A k-effect row by hand: DF-UOR on Half Cheetah, k 1 → 21, in range, from the trials'
-    eval.csv pooled over seeds."""
-    rows = committed.claims[
-        (committed.claims.kind == "k effect")
-        & (committed.claims.method == "df-uor")
-        & (committed.claims.role == "k 1 → 21")
-    ]
-    (row,) = rows.itertuples()
+def test_every_k_effect_row_is_the_art_slope_of_the_pooled_eval_files(committed):
+    """The k-effect rows by hand: on Half Cheetah, one row per UOR method and consecutive pair
+    of the ks its finished trials have (not a fixed list: the store decides), each the ART slope
+    of the two ks' in-range eval.csv returns pooled over seeds, inside its interval."""
     planned = committed.planned
-    pooled = {}
-    for k in (1.0, 21.0):
-        paths = planned[
-            (planned.method == "df-uor")
-            & (planned.task == "half-cheetah")
-            & (planned.train_k == k)
-            & (planned.status == "done")
-        ].path
+    done = planned[(planned.task == "half-cheetah") & (planned.status == "done")]
+
+    def pooled(method: str, k: float) -> np.ndarray:
+        paths = done[(done.method == method) & (done.train_k == k)].path
         frames = [pd.read_csv(f"{p}/eval.csv") for p in sorted(paths)]
-        pooled[k] = np.concatenate(
-            [f[f.test_set == "in-range"]["return"].to_numpy() for f in frames]
-        )
-    assert row.diff == pytest.approx(inference.art_slope(pooled[1.0], pooled[21.0], 10))
-    assert row.diff_lo <= row.diff <= row.diff_hi
+        return np.concatenate([f[f.test_set == "in-range"]["return"].to_numpy() for f in frames])
+
+    checked = 0
+    for method in ("db-uor", "df-uor"):
+        rows = committed.claims[
+            (committed.claims.kind == "k effect") & (committed.claims.method == method)
+        ]
+        ks = sorted(done[done.method == method].train_k.unique())
+        expected = [f"k {a:g} → {b:g}" for a, b in zip(ks, ks[1:])]
+        assert rows.role.tolist() == expected
+        for row, (a, b) in zip(rows.itertuples(), zip(ks, ks[1:])):
+            assert row.diff == pytest.approx(
+                inference.art_slope(pooled(method, a), pooled(method, b), 10)
+            )
+            assert row.diff_lo <= row.diff <= row.diff_hi
+            checked += 1
+    assert checked >= 6  # ks 0, 1, 5 and 21 for both methods in the committed store
 
 
 def test_the_strongest_baseline_is_picked_on_the_held_out_curves(committed):
