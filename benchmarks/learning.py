@@ -427,13 +427,14 @@ def write_reports(path: Path, data: dict, docs: Path | None, figure: bool = True
     if figure:
         report.plot_curves(runs, robots, path.with_suffix(".png"))
     if docs is not None:
-        write_docs(path, robots, docs)
+        write_docs(path, robots, docs, runs)
     return text
 
 
-def write_docs(path: Path, robots: list, docs: Path) -> None:
-    """The plan and results tables of ``docs`` (docs/learning.md), from ``path``'s runs."""
-    table = report.docs_table(robots, {t: (c.reference, c.why) for t, c in CHECKS.items()})
+def write_docs(path: Path, robots: list, docs: Path, runs: list) -> None:
+    """The plan, results and pace tables of ``docs`` (docs/learning.md), from ``path``'s runs."""
+    notes = {t: (c.reference, c.why) for t, c in CHECKS.items()}
+    table = report.docs_table(robots, notes, runs)
     shown = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
     ran = any(r.robench.n + r.sb3.n for r in robots)
     note = f"From `{shown}`." if ran else "No runs yet: the plan only."

@@ -193,6 +193,57 @@ def summarise(runs: Sequence[Mapping], plan: Mapping[str, Mapping]) -> list[Robo
     return out
 
 
+PACE_SHARES = (0.2, 0.5, 1.0)
+"""The shares of the budget at which :func:`pace` reads each side's mean learning curve."""
+
+
+@dataclass(frozen=True)
+class Pace:
+    """How fast each side learns on one robot, from the runs' evaluation curves."""
+
+    scores: Mapping[str, tuple[float, ...]]
+    """Per side, its mean curve's value at each of :data:`PACE_SHARES` of the budget: the
+    first point at or past that many env steps (nan where a side has no such point); the
+    last is the final scores' mean."""
+    reach: float | None
+    """The share of the budget (mean env steps over the budget) of the first point of
+    robench's mean curve at or above SB3's mean final score; None when no point is, or a side
+    has no curve."""
+    measured: bool
+    """Both sides have a curve (so a None :attr:`reach` means "not within the budget")."""
+
+
+def mean_curve(runs: Sequence[Mapping]) -> tuple[np.ndarray, np.ndarray]:
+    """The mean over runs of their evaluation curves, point by point, cut to the shortest
+    curve: (mean env steps, mean return). The last point is the final score."""
+    curves = [r["eval_curve"] for r in runs if r.get("eval_curve")]
+    points = min((len(c["return"]) for c in curves), default=0)
+    if not points:
+        return np.array([]), np.array([])
+    x = np.mean([c["env_steps"][:points] for c in curves], axis=0)
+    y = np.mean([c["return"][:points] for c in curves], axis=0)
+    return x, y
+
+
+def pace(runs: Sequence[Mapping], plan: Plan) -> Pace:
+    """:class:`Pace` of one robot from its runs at ``plan``'s budget."""
+    budget = plan.budget_env_steps
+    mine = [r for r in runs if r["task"] == plan.task and r["budget_env_steps"] == budget]
+    curves = {s: mean_curve([r for r in mine if r["side"] == s]) for s in ("robench", "sb3")}
+    scores = {}
+    for side, (x, y) in curves.items():
+        values = []
+        for share in PACE_SHARES:
+            past = np.flatnonzero(x >= int(share * budget))
+            values.append(float(y[past[0]]) if len(past) else float("nan"))
+        scores[side] = tuple(values)
+    (x, y), (_, sb3) = curves["robench"], curves["sb3"]
+    measured = bool(len(y) and len(sb3))
+    hits = np.flatnonzero(y >= sb3[-1]) if measured else []
+    reach = float(x[hits[0]] / budget) if len(hits) else None
+    return Pace(scores, reach, measured)
+
+
 def last_line(robots: Sequence[Robot]) -> str:
     """``learning robench/sb3: hopper X half-cheetah X …`` over all of :data:`ROBOTS`: the ratio
     to 2 decimals once every planned seed has run on both sides, :data:`PENDING` before, and
@@ -241,9 +292,33 @@ def render_text(header: Sequence[str], runs: Sequence[Mapping], robots: Sequence
         shown = "—" if c.ratio is None else f"{c.ratio:.2f}"
         status = "" if robot.complete else " [incomplete]"
         lines.append(f"  robench/sb3 {shown}: {c.verdict}{status}")
+        lines.append(f"  {pace_line(pace(runs, plan))}")
     lines.append("")
     lines.append(last_line(robots))
     return "\n".join(lines) + "\n"
+
+
+def _shares() -> str:
+    return "/".join(f"{share:.0%}" for share in PACE_SHARES)
+
+
+def _curve_scores(values: Sequence[float]) -> str:
+    return " / ".join("—" if not np.isfinite(v) else f"{v:.0f}" for v in values)
+
+
+def _reach(p: Pace) -> str:
+    if not p.measured:
+        return "—"
+    return "not within the budget" if p.reach is None else f"{p.reach:.0%} of the budget"
+
+
+def pace_line(p: Pace) -> str:
+    """One robot's :class:`Pace` in words, for the text report."""
+    return (
+        f"mean curve at {_shares()} of the budget: robench {_curve_scores(p.scores['robench'])}, "
+        f"sb3 {_curve_scores(p.scores['sb3'])}; robench reaches SB3's final mean at "
+        f"{_reach(p)}"
+    )
 
 
 def run_line(r: Mapping) -> str:
@@ -255,11 +330,17 @@ def run_line(r: Mapping) -> str:
     )
 
 
-def docs_table(robots: Sequence[Robot], notes: Mapping[str, tuple[str, str]]) -> str:
-    """The docs page's two Markdown tables: the plan (per robot the budget, the seeds, the
+def docs_table(
+    robots: Sequence[Robot],
+    notes: Mapping[str, tuple[str, str]],
+    runs: Sequence[Mapping] = (),
+) -> str:
+    """The docs page's three Markdown tables: the plan (per robot the budget, the seeds, the
     published result it should approach and why this budget; ``notes[task]`` is that
-    ``(reference, why)``) and the results (both sides' scores, the ratio and verdict, and both
-    sides' env steps/s per worker)."""
+    ``(reference, why)``), the results (both sides' scores, the ratio and verdict, and both
+    sides' env steps/s per worker) and the pace (each side's mean curve at
+    :data:`PACE_SHARES` of the budget, when robench reaches SB3's final mean, and each side's
+    minutes per 10⁶ env steps on one worker, from ``runs``)."""
     plan = [
         "| robot | budget (env steps) | seeds a side | published plain PPO | why this budget |",
         "|---|---|---|---|---|",
@@ -283,7 +364,24 @@ def docs_table(robots: Sequence[Robot], notes: Mapping[str, tuple[str, str]]) ->
             f"| {c.verdict} | {_rate(robot.robench.steps_per_s)} "
             f"| {_rate(robot.sb3.steps_per_s)} |"
         )
-    return "\n".join(plan) + "\n\n" + "\n".join(results)
+    paces = [
+        f"| robot | mean curve at {_shares()} of the budget: robench | SB3 "
+        "| robench reaches SB3's final mean at | minutes per 10⁶ env steps, one worker: robench "
+        "| SB3 |",
+        "|---|---|---|---|---|---|",
+    ]
+    for robot in robots:
+        p = pace(runs, robot.plan)
+        paces.append(
+            f"| {robot.plan.task} | {_curve_scores(p.scores['robench'])} "
+            f"| {_curve_scores(p.scores['sb3'])} | {_reach(p)} "
+            f"| {_minutes(robot.robench.steps_per_s)} | {_minutes(robot.sb3.steps_per_s)} |"
+        )
+    return "\n\n".join("\n".join(t) for t in (plan, results, paces))
+
+
+def _minutes(steps_per_s: float) -> str:
+    return f"{1e6 / steps_per_s / 60:.1f}" if np.isfinite(steps_per_s) else "—"
 
 
 def write_docs_table(page: Path, table: str, note: str) -> None:
@@ -314,21 +412,20 @@ def plot_curves(runs: Sequence[Mapping], robots: Sequence[Robot], path: Path) ->
     colours = {"robench": "tab:blue", "sb3": "tab:orange"}
     for ax, robot in zip(axes.flat, robots):
         for side in ("robench", "sb3"):
-            curves = [
-                r["eval_curve"]
+            mine = [
+                r
                 for r in runs
                 if r["task"] == robot.plan.task
                 and r["side"] == side
                 and r["budget_env_steps"] == robot.plan.budget_env_steps
                 and r.get("eval_curve")
             ]
-            for c in curves:
+            for r in mine:
+                c = r["eval_curve"]
                 ax.plot(c["env_steps"], c["return"], color=colours[side], alpha=0.25, lw=0.8)
-            points = min((len(c["return"]) for c in curves), default=0)
-            if points:
-                x = np.mean([c["env_steps"][:points] for c in curves], axis=0)
-                y = np.mean([c["return"][:points] for c in curves], axis=0)
-                ax.plot(x, y, color=colours[side], lw=2, label=f"{side} (n = {len(curves)})")
+            x, y = mean_curve(mine)
+            if len(y):
+                ax.plot(x, y, color=colours[side], lw=2, label=f"{side} (n = {len(mine)})")
         c = robot.comparison
         shown = "" if c.ratio is None else f", robench/SB3 {c.ratio:.2f}"
         ax.set_title(f"{robot.plan.task}{shown}", fontsize=11)
@@ -338,6 +435,10 @@ def plot_curves(runs: Sequence[Mapping], robots: Sequence[Robot], path: Path) ->
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=9, loc="best")
+        else:
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.text(0.5, 0.5, "not run yet", ha="center", va="center", transform=ax.transAxes)
     for ax in list(axes.flat)[len(robots) :]:
         ax.axis("off")
     fig.suptitle("Learning check: robench's PPO core beside SB3 PPO + VecNormalize", fontsize=13)

@@ -112,12 +112,49 @@ def test_summary_and_last_line():
     assert "  robench/sb3 0.80: too few seeds for a test (1 + 1)" in text
 
 
+def test_pace_reads_the_mean_curves_at_shares_of_the_budget():
+    """By hand: robench's seeds give the mean curve (150 steps: 100, 450: 300, 1000: 600),
+    SB3's (250: 50, 1000: 400). At 20 % of 1000 the first point past 200 steps is robench's
+    450 (300) and SB3's 250 (50); robench first reaches SB3's final 400 at 1000 steps (the
+    300 at 450 does not), so at 100 %."""
+
+    def curved(side, seed, steps, returns):
+        r = run("hopper", side, seed, returns[-1])
+        r["eval_curve"] = {"env_steps": steps, "return": returns}
+        return r
+
+    runs = [
+        curved("robench", 2, [100, 400, 1000], [50.0, 200.0, 500.0]),
+        curved("robench", 4, [200, 500, 1000], [150.0, 400.0, 700.0]),
+        curved("sb3", 2, [250, 1000], [50.0, 400.0]),
+        curved("sb3", 4, [250, 1000, 1200], [50.0, 400.0, 9.0]),  # cut to the shortest
+    ]
+    plan = report.Plan("hopper", 1000, (2, 4))
+    p = report.pace(runs, plan)
+    assert p.scores["robench"] == (300.0, 600.0, 600.0)  # 50 %: 450 < 500, so the 1000 point
+    assert p.scores["sb3"] == (50.0, 400.0, 400.0)
+    assert p.reach == 1.0 and p.measured
+    runs[1]["eval_curve"]["return"] = [150.0, 700.0, 700.0]  # mean 425 at 450 steps
+    assert report.pace(runs, plan).reach == 0.45
+    none = report.pace([r for r in runs if r["side"] == "robench"], plan)
+    assert none.reach is None and not none.measured and math.isnan(none.scores["sb3"][0])
+    assert report.pace_line(none).endswith("reaches SB3's final mean at —")
+    runs[0]["eval_curve"]["return"] = [0.0, 0.0, 0.0]
+    runs[1]["eval_curve"]["return"] = [0.0, 0.0, 0.0]
+    assert "at not within the budget" in report.pace_line(report.pace(runs, plan))
+
+
 def test_docs_table_fills_the_marked_block(tmp_path):
     plan, runs = _store()
     notes = {"hopper": ("2382.86 ± 271.74", "a budget")}
-    table = report.docs_table(report.summarise(runs, plan), notes)
+    table = report.docs_table(report.summarise(runs, plan), notes, runs)
     lines = table.splitlines()
-    assert len(lines) == (2 + 3) + 1 + (2 + 3)
+    assert len(lines) == (2 + 3) + 1 + (2 + 3) + 1 + (2 + 3)
+    # pace: run()'s curves are (500: score/2, 1000: score); 1000 env steps in 2 s of training
+    assert (
+        lines[-3]
+        == "| hopper | 1050 / 1050 / 2100 | 1000 / 1000 / 2000 | 100% of the budget | 33.3 | 33.3 |"
+    )
     assert lines[2] == "| hopper | 1,000 | 2 | 2382.86 ± 271.74 | a budget |"
     assert lines[3] == "| walker2d | 1,000 | 1 | — | — |"
     assert lines[8].startswith(
