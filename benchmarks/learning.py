@@ -341,6 +341,24 @@ def _value(text: str):
         return text
 
 
+def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
+    """``--set KEY=VALUE`` items as robench PPO settings, checked before any run starts: an
+    unknown key or a bad value stops with the setting's own message (and a did-you-mean)."""
+    from robench.ppo.config import PPOConfig
+
+    overrides = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            parser.error(f"--set {item!r}: write KEY=VALUE, e.g. --set lr_schedule=linear")
+        overrides[key.strip()] = _value(value)
+    try:
+        PPOConfig.from_dict(overrides)
+    except (TypeError, ValueError) as e:
+        parser.error(f"--set: {e}")
+    return overrides
+
+
 def _git_commit() -> str | None:
     try:
         out = subprocess.run(
@@ -488,7 +506,7 @@ def main(argv: list[str] | None = None) -> None:
             raise SystemExit(f"{out}: no runs to report")
         return
 
-    overrides = {k: _value(v) for k, v in (s.split("=", 1) for s in args.set)}
+    overrides = parse_overrides(parser, args.set)
     protocol = Protocol(args.episodes, args.curve_points, args.curve_episodes)
     meta = data["meta"]
     for key, value in (("overrides", overrides), ("protocol", asdict(protocol))):

@@ -190,6 +190,22 @@ def test_plan_merge_and_alternating_resume():
     ]
 
 
+@pytest.mark.parametrize(
+    "item, message",
+    [
+        ("advantag_norm=batch", "did you mean 'advantage_norm'"),
+        ("advantage_norm=sideways", "must be one of"),
+        ("advantage_norm", "write KEY=VALUE"),
+    ],
+)
+def test_a_bad_setting_stops_before_any_run(tmp_path, capsys, item, message):
+    out = tmp_path / "x.json"
+    with pytest.raises(SystemExit):
+        learning.main(["--robots", "reacher", "--set", item, "--out", str(out)])
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_eval_curve_thresholds():
     curve = learning.EvalCurve("hopper", 2, 1000, learning.Protocol(curve_points=4))
     assert curve.thresholds == [250, 500, 750]
