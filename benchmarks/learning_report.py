@@ -3,7 +3,7 @@
 ``benchmarks/learning.py`` runs the check and calls these; they read only the runs it stores
 (``learning-all-DATE.json``), so ``python benchmarks/learning.py --report-only --out FILE``
 rebuilds the text, the figure and the docs table from a finished or half-finished file.
-Computing (:func:`summarise`, :func:`compare`) and rendering (:func:`render_text`,
+Computing (:func:`summarise`, :func:`compare`, :func:`pace`) and rendering (:func:`render_text`,
 :func:`docs_table`, :func:`plot_curves`) live apart (STYLE.md §7).
 """
 
@@ -303,7 +303,11 @@ def _shares() -> str:
 
 
 def _curve_scores(values: Sequence[float]) -> str:
-    return " / ".join("—" if not np.isfinite(v) else f"{v:.0f}" for v in values)
+    """Whole numbers, but one decimal below 100 in size (Reacher's costs of about −5)."""
+    shown = (
+        "—" if not np.isfinite(v) else f"{v:.0f}" if abs(v) >= 100 else f"{v:.1f}" for v in values
+    )
+    return " / ".join(shown)
 
 
 def _reach(p: Pace) -> str:
