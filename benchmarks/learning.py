@@ -31,7 +31,6 @@ import argparse
 import json
 import os
 import platform
-import subprocess
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -359,28 +358,16 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
     return overrides
 
 
-def _git_commit() -> str | None:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    return out.stdout.strip()
-
-
 def _versions() -> dict:
-    from importlib.metadata import PackageNotFoundError, version
-
+    from robench.environment import installed
     from robench.versions import CORE_VERSION
 
-    out: dict = {"robench_core": CORE_VERSION, "python": platform.python_version()}
-    for name in ("numpy", "torch", "stable-baselines3", "gymnasium", "mujoco", "scipy"):
-        try:
-            out[name] = version(name)
-        except PackageNotFoundError:
-            out[name] = None
-    return out
+    packages = ("numpy", "torch", "stable-baselines3", "gymnasium", "mujoco", "scipy")
+    return {
+        "robench_core": CORE_VERSION,
+        "python": platform.python_version(),
+        **installed(packages),
+    }
 
 
 def load(path: Path) -> dict:
@@ -519,6 +506,8 @@ def main(argv: list[str] | None = None) -> None:
     meta.update(overrides=overrides, protocol=asdict(protocol))
     meta.setdefault("started", datetime.now(timezone.utc).isoformat(timespec="seconds"))
     meta.setdefault("host", f"{platform.node()} ({os.cpu_count()} cores, {platform.machine()})")
+    from robench.trial import _git_commit  # the commit a trial's provenance records
+
     meta["commit"], meta["versions"] = _git_commit(), _versions()
     todo = jobs_to_run(meta["plan"], data["runs"], args.robots, args.sides, seeds_of)
     save(out, data)

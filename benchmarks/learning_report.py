@@ -337,7 +337,7 @@ def run_line(r: Mapping) -> str:
 def docs_table(
     robots: Sequence[Robot],
     notes: Mapping[str, tuple[str, str]],
-    runs: Sequence[Mapping] = (),
+    runs: Sequence[Mapping],
 ) -> str:
     """The docs page's three Markdown tables: the plan (per robot the budget, the seeds, the
     published result it should approach and why this budget; ``notes[task]`` is that

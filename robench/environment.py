@@ -51,12 +51,13 @@ test checks that ``requirements/lock.txt`` agrees)."""
 FIX = "`make install` (or `pip install -r requirements/lock.txt`) installs the locked versions"
 
 
-def installed() -> dict[str, str | None]:
-    """The installed version of each of :data:`NUMERIC_PACKAGES` (None where absent)."""
+def installed(names: Iterable[str] = NUMERIC_PACKAGES) -> dict[str, str | None]:
+    """The installed version of each of ``names`` (None where absent); by default
+    :data:`NUMERIC_PACKAGES`."""
     from importlib.metadata import PackageNotFoundError, version
 
     out: dict[str, str | None] = {}
-    for name in NUMERIC_PACKAGES:
+    for name in names:
         try:
             out[name] = version(name)
         except PackageNotFoundError:
