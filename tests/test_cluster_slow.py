@@ -32,19 +32,25 @@ SUITE = {
 
 
 class KillANode(RunEvents):
-    """Removes one worker node once two trials have run ``at`` iterations (both nodes busy)."""
+    """Removes one worker node while both nodes run a trial in mid-course: two unfinished
+    trials have each run between ``at`` and ``last`` iterations. With one CPU a node, those two
+    are the trials on the two nodes, so the victim, whichever it is, has sent checkpoints and
+    is not about to finish."""
 
-    def __init__(self, cluster, node, at: int) -> None:
-        self.cluster, self.node, self.at = cluster, node, at
+    def __init__(self, cluster, node, at: int, last: int) -> None:
+        self.cluster, self.node, self.at, self.last = cluster, node, at, last
         self.reached: dict[str, int] = {}
         self.killed_at: float | None = None
 
     def trial_progress(self, trial_id, row) -> None:
         self.reached[trial_id] = row["iteration"] + 1
-        busy = [t for t, n in self.reached.items() if n >= self.at]
-        if self.killed_at is None and len(busy) >= 2:
+        mid = [n for n in self.reached.values() if self.at <= n <= self.last]
+        if self.killed_at is None and len(self.reached) == 2 and len(mid) == 2:
             self.cluster.remove_node(self.node, allow_graceful=False)
             self.killed_at = time.time()
+
+    def finished(self, trial_id, status) -> None:
+        self.reached.pop(trial_id, None)
 
 
 def _files(folder):
@@ -57,7 +63,9 @@ def _files(folder):
 def test_losing_a_node_costs_only_the_iterations_since_its_checkpoint(tmp_path):
     from ray.cluster_utils import Cluster
 
-    suite = build_suite(SUITE)
+    # 30 iterations: progress reaches the driver once a second, so a trial must stay in
+    # mid-course for a few seconds for the kill to see both nodes busy there
+    suite = build_suite({**SUITE, "budget": {"iterations": 30}})
     straight = run_suite(suite, tmp_path / "local", LocalExecutor(workers=2))
     assert straight.done == 6
     cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0})
@@ -65,7 +73,7 @@ def test_losing_a_node_costs_only_the_iterations_since_its_checkpoint(tmp_path):
     cluster.wait_for_nodes()
     ray.init(address=cluster.address, log_to_driver=False)
     try:
-        events = KillANode(cluster, nodes[0], at=4)
+        events = KillANode(cluster, nodes[0], at=3, last=22)
         t0 = time.time()
         summary = run_suite(
             suite, tmp_path / "ray", RayExecutor(), events, checkpoint_every_s=1e-9, retries=2
