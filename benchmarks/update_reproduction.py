@@ -35,7 +35,6 @@ from learned import learned_markdown
 from robench.folder import DONE, TRIAL_JSON
 from robench.record import TrialRecord
 from robench.report import build_report, method_label, task_label
-from robench.report.claims_render import plot_claims
 from robench.report.files import write_report_files
 from robench.report.formats import md_table
 from robench.report.learning_curves import (
@@ -65,15 +64,7 @@ DOC = ROOT / "docs" / "REPRODUCTION.md"
 FIGURES = ROOT / "docs" / "reproduction"
 PLACEHOLDER = re.compile(r"\{\{\s*([a-z0-9_]+)\s*\}\}")
 
-SUITE_FILE = ROOT / "suites" / "reduced.yaml"  # its report.claims: the paper's claims
-
-
-def declared_claims():
-    """The claims the second edition's suite declares (``report.claims``)."""
-    from robench.study.report_block import parse_claims
-    from robench.study.suite_file import load_with_includes
-
-    return parse_claims((load_with_includes(SUITE_FILE).get("report") or {}).get("claims"))
+SUITE_FILE = ROOT / "suites" / "reduced.yaml"  # the study: its report.claims, the paper's
 
 
 SHARES = (0.1, 0.5, 1.0)  # the held-out curve's points the tables print
@@ -168,10 +159,10 @@ def _counts(verdicts: pd.Series) -> str:
     return ", ".join(f"{n} {v}" for v, n in verdicts.value_counts().items()) or "none"
 
 
-def claims_block(report, figures: Path | None = None) -> tuple[str, dict[str, str]]:
+def claims_block(report) -> tuple[str, dict[str, str]]:
     """The claims, a table per claim under the paper's sentence (robench report's own rows),
-    the per-task rows, the coverage sentence and counts of the verdicts; with ``figures``, the
-    comparisons across tasks as a forest plot, ``claims.png``."""
+    the per-task rows, the coverage sentence and counts of the verdicts (their forest plot,
+    ``claims.png``, is the report's own: ``write_report_files`` draws it)."""
     from robench.report.claims_render import claim_tables, coverage_sentence, per_task_rows
 
     table = report.claims  # robench report's own: the suite's report.claims
@@ -190,14 +181,6 @@ def claims_block(report, figures: Path | None = None) -> tuple[str, dict[str, st
         if said:
             parts += [f"> {said}", ""]
         parts += [md_table(header, body), ""]
-    if figures is not None:
-        plot_claims(
-            table,
-            figures / "claims.png",
-            labels={m: method_label(m) for m in report.methods},
-            margins={c.name: c.margin for c in declared_claims() if c.kind == "not worse"},
-            title="The paper's claims, across tasks",
-        )
     header, body = per_task_rows(report)
     coverage = table.attrs.get("coverage") or {}
     return "\n".join(parts).strip(), {
@@ -410,13 +393,13 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     written: list[str] = []
     if figures is not None:
         figures.mkdir(parents=True, exist_ok=True)
-        for name in ("claims.png", *BUDGET_FIGURES):  # redrawn below, if at all
+        for name in ("claims.png", *BUDGET_FIGURES):  # drawn again, if at all
             (figures / name).unlink(missing_ok=True)
         written = [p.name for p in write_report_files(report, figures, with_paper=True)]
     notes = "".join(f"> {n}\n\n" for n in report.notes)
     f["tables"] = (notes + tables_markdown(report, with_paper=True, level="###")).strip()
     f["across"] = strip_heading(aggregate_markdown(report, level="###")) or "No statistics yet."
-    f["claims"], summary = claims_block(report, figures)
+    f["claims"], summary = claims_block(report)
     f.update(summary)
     f["curves"] = curves_block(report)
     f["curves_across"] = curves_across_block(report)
@@ -466,8 +449,8 @@ def facts(figures: Path | None = None) -> dict[str, str]:
         "benchmarks/run_reduced_3.sh > results/reduced-3-run.log 2>&1 &`. Then `python "
         "benchmarks/update_reproduction.py` regenerates this page and its figures."
     )
-    if figures is not None:  # drawn by claims_block and budget_block
-        written += [n for n in ("claims.png", *BUDGET_FIGURES) if (figures / n).exists()]
+    if figures is not None:  # drawn by budget_block
+        written += [n for n in BUDGET_FIGURES if (figures / n).exists()]
     f.update({k: v for k, v in extra.items() if k not in f})
     if figures is None:  # the page names the figures committed beside it
         written = sorted(p.name for p in FIGURES.glob("*.png")) if FIGURES.exists() else []

@@ -6,6 +6,8 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -105,6 +107,22 @@ def test_the_second_store_reports_with_paper(tmp_path):
     done = report.planned[report.planned.status == "done"]
     for task in done["task"].unique():
         assert f"curves-{task}.png" in names and f"validation-{task}.png" in names, task
+    # the suite's report.claims: its rows, its per-task rows and its forest plot
+    assert {"claims.csv", "claims-per-task.csv", "claims.png"} <= names
+    claims = pd.read_csv(tmp_path / "claims.csv")
+    want = report.claims.reset_index(drop=True)
+    assert list(claims.columns) == list(want.columns) and len(claims) == len(want) > 0
+    for column in want.columns:
+        got = claims[column]
+        if want[column].dtype.kind == "f":
+            np.testing.assert_array_equal(got.to_numpy(float), want[column].to_numpy(float))
+        else:  # an empty text reads back as NaN
+            assert list(got.fillna("").astype(str)) == list(want[column].astype(str)), column
+    assert (claims.threshold[claims.kind == "not worse"] < 0).all()
+    assert (claims.threshold[claims.kind != "not worse"] == 0).all()
+    per_task = pd.read_csv(tmp_path / "claims-per-task.csv")
+    assert len(per_task) == len(report.claims.attrs["per_task"]) > 0
+    assert "![claims](claims.png)" in (tmp_path / "report.md").read_text()
 
 
 def test_the_budget_arm_block_reads_a_store_with_curves(tmp_path):

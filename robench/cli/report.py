@@ -27,7 +27,8 @@ def report_command(
     fmt: ReportFormat = typer.Option(ReportFormat.rich, "--format", help="rich, md, latex, csv."),
     out: Path | None = typer.Option(
         None,
-        help="Write report.md, tables.csv, stats.csv, aggregate.csv, references.csv and the "
+        help="Write report.md, tables.csv, stats.csv, aggregate.csv, references.csv, the "
+        "claims (claims.csv, claims-per-task.csv; with the suite's report.claims) and the "
         "figures (PNG) here.",
     ),
     html: Path | None = typer.Option(

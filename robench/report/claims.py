@@ -69,6 +69,7 @@ CLAIM_COLUMNS = (
     "method",
     "comparator",
     "role",
+    "threshold",
     "diff",
     "diff_lo",
     "diff_hi",
@@ -89,9 +90,10 @@ CLAIM_COLUMNS = (
 )
 """``role``: ``strongest (validation)`` / ``strongest (test)`` (the comparator the rule picked),
 ``fixed`` (the fixed comparator beside it), ``declared`` (the claim's one comparator), or the
-pair of ks of a k effect (``k 0 → 1``; then ``diff`` is the ART slope). ``p_for``/``p_against``:
-one-sided bootstrap p-values that the difference lies above / below the threshold (0, or
-``-margin``); ``*_holm`` after Holm over every row. ``tasks_holding``: tasks where the claim's
+pair of ks of a k effect (``k 0 → 1``; then ``diff`` is the ART slope). ``threshold``: where
+no effect lies (0, or ``-margin`` for a ``not worse`` claim). ``p_for``/``p_against``:
+one-sided bootstrap p-values that the difference lies above / below the threshold;
+``*_holm`` after Holm over every row. ``tasks_holding``: tasks where the claim's
 per-task part holds (its interval, against every comparator), of ``n_tasks``;
 ``tasks_needed``: how many ``each``/``most`` needs; ``per_task_counts``: per comparator, the
 tasks whose point favours the claim."""
@@ -268,6 +270,7 @@ def _comparison(claim: Claim, runs: dict, stream, reps: int) -> dict:
     threshold = -claim.margin if claim.kind == "not worse" else 0.0
     p_for, p_against = inference.p_values(boot, threshold)
     return {
+        "threshold": threshold,
         "diff": d.point,
         "diff_lo": d.low,
         "diff_hi": d.high,
@@ -354,15 +357,16 @@ def _k_effect_rows(report: Report, claim: Claim, reps: int, seed: int) -> list[d
                 )
                 d = inference.percentile_interval(point, boot)
                 # the claim: the slope lies below 0 (flip the sign to read it as "better")
-                p_below, p_above = inference.p_values(boot, 0.0)
+                p_above_0, p_below_0 = inference.p_values(boot, 0.0)
                 v = verdict("better", -d.point, -d.high, -d.low, np.nan, np.nan)
                 rows.append(
                     {"claim": claim.name, "kind": claim.kind, "test_set": test_set,
                      "metric": "ART slope", "method": method, "comparator": f"k={a:g}",
-                     "role": f"k {a:g} → {b:g}", "diff": d.point, "diff_lo": d.low,
-                     "diff_hi": d.high, "p_improve": np.nan, "p_lo": np.nan, "p_hi": np.nan,
-                     "n_tasks": 1, "p_for": p_above, "p_against": p_below, "verdict": v,
-                     "tasks_holding": np.nan, "tasks_needed": np.nan, "per_task_verdict": "",
+                     "role": f"k {a:g} → {b:g}", "threshold": 0.0, "diff": d.point,
+                     "diff_lo": d.low, "diff_hi": d.high, "p_improve": np.nan, "p_lo": np.nan,
+                     "p_hi": np.nan, "n_tasks": 1, "p_for": p_below_0, "p_against": p_above_0,
+                     "verdict": v, "tasks_holding": np.nan, "tasks_needed": np.nan,
+                     "per_task_verdict": "",
                      "per_task_counts": f"{len(per_k[a])} and {len(per_k[b])} seeds"}
                 )  # fmt: skip
     return rows

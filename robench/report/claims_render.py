@@ -178,17 +178,16 @@ VERDICT_COLORS = {
 }
 
 
-def plot_claims(table: pd.DataFrame, out, *, labels=None, margins=None, title: str | None = None):
+def plot_claims(table: pd.DataFrame, out, *, labels=None, title: str | None = None):
     """The claims table as a forest plot: per row (method, comparator, metric and test set),
     the IQM difference with its 95% interval, coloured by verdict (a hollow point where Holm's
     correction withdraws it), a solid line at no difference and a dotted one at each
-    non-inferiority margin.
+    non-inferiority margin (the row's ``threshold``).
 
     Args:
         table: :func:`assess_claims`' result (one row per claim, test set and method).
         out: Path of the PNG.
         labels: ``{method: label}`` for the row names (the method's name when absent).
-        margins: ``{claim name: margin}`` of the ``not worse`` claims, drawn at ``-margin``.
         title: Figure title.
 
     Returns:
@@ -211,9 +210,8 @@ def plot_claims(table: pd.DataFrame, out, *, labels=None, margins=None, title: s
         kept = h == r.verdict  # hollow: Holm's correction withdraws the verdict
         ax.plot([r.diff], [yi], "o", color=color, markersize=6,
                 markerfacecolor=color if kept else "white")  # fmt: skip
-        margin = (margins or {}).get(r.claim)
-        if margin:
-            ax.vlines(-margin, yi - 0.4, yi + 0.4, color="grey", ls=":", lw=1)
+        if r.threshold < 0:  # a not-worse claim's margin
+            ax.vlines(r.threshold, yi - 0.4, yi + 0.4, color="grey", ls=":", lw=1)
     ax.axvline(0.0, color="black", lw=0.8)
     metric = {"E0": "E_0", "E1": "E_1", "E21": "E_21", "worst10": "worst 10%"}
     names = [

@@ -18,7 +18,8 @@ def draw_figures(report: Report, out: Path) -> list[str]:
     The ART figure, drawn from test returns, exists per test set (``art-<task>.png`` of the
     in-range set, ``art-<task>-<set>.png`` of another); heat maps are of the in-range grid,
     training curves and weights of training, so those exist once per task; with held-out
-    curves (``evaluation.curve``), ``validation-<task>.png`` and ``validation-aggregate.png``.
+    curves (``evaluation.curve``), ``validation-<task>.png`` and ``validation-aggregate.png``;
+    with the suite's ``report.claims``, their forest plot ``claims.png``.
     """
     import tempfile
 
@@ -49,13 +50,21 @@ def draw_figures(report: Report, out: Path) -> list[str]:
     if learning_curves.plot_validation_aggregate(report, out / "validation-aggregate.png"):
         figures.append("validation-aggregate.png")
     figures += _aggregate_figures(report, out)
+    if not report.claims.empty:
+        from robench.report.claims_render import plot_claims
+        from robench.report.names import method_label
+
+        labels = {m: method_label(m) for m in report.methods}
+        if plot_claims(report.claims, out / "claims.png", labels=labels):
+            figures.append("claims.png")
     return figures
 
 
 def write_report_files(report: Report, out, with_paper: bool = False) -> list:
     """Write ``report.md``, ``tables.csv``, ``stats.csv``, ``diagnostics.csv`` (what each
-    method did in training), the statistics across tasks' CSVs and every figure
-    (:func:`draw_figures`) into ``out``."""
+    method did in training), the statistics across tasks' CSVs, the claims' rows
+    (``claims.csv``, one per comparison, :data:`robench.report.claims.CLAIM_COLUMNS`, and
+    ``claims-per-task.csv``) and every figure (:func:`draw_figures`) into ``out``."""
     from robench.trial import write_atomic
 
     out = Path(out)
@@ -77,6 +86,13 @@ def write_report_files(report: Report, out, with_paper: bool = False) -> list:
         write_atomic(out / "references.csv", report.references.to_csv(index=False))
         write_atomic(out / "normalised.csv", report.normalised.to_csv(index=False))
         written += [out / "aggregate.csv", out / "references.csv", out / "normalised.csv"]
+    if not report.claims.empty:
+        write_atomic(out / "claims.csv", report.claims.to_csv(index=False))
+        written.append(out / "claims.csv")
+        per_task = report.claims.attrs.get("per_task")
+        if per_task is not None and not per_task.empty:
+            write_atomic(out / "claims-per-task.csv", per_task.to_csv(index=False))
+            written.append(out / "claims-per-task.csv")
     return [*written, *(out / f for f in figures)]
 
 
