@@ -64,7 +64,7 @@ DOC = ROOT / "docs" / "REPRODUCTION.md"
 FIGURES = ROOT / "docs" / "reproduction"
 PLACEHOLDER = re.compile(r"\{\{\s*([a-z0-9_]+)\s*\}\}")
 
-SUITE_FILE = ROOT / "suites" / "reduced.yaml"  # the study: its report.claims, the paper's
+SUITE_FILE = ROOT / "suites" / "reduced.yaml"  # the study: its planned trials and budgets
 
 
 SHARES = (0.1, 0.5, 1.0)  # the held-out curve's points the tables print
