@@ -23,6 +23,8 @@ walker2d X ant X humanoid X reacher X``.
     python benchmarks/learning.py --report-only --out FILE.json --docs docs/learning.md
     python benchmarks/learning.py --sides robench --robots half-cheetah \\
         --set lr_schedule=linear --out /tmp/try.json              # try a robench option
+    python benchmarks/learning.py --robots ant --env include_cfrc_ext_in_observation=false \\
+        --out /tmp/ant.json                       # another plain env, on both sides alike
 """
 
 from __future__ import annotations
@@ -122,12 +124,14 @@ CHECKS = {
 }
 
 
-def evaluate_returns(task: str, act, seed: int, episodes: int = 10) -> list[float]:
-    """Returns of ``episodes`` deterministic episodes on the plain env, from reset seeds
-    ``10_000 + 100 * seed + i``: the same states for both sides."""
+def evaluate_returns(
+    task: str, act, seed: int, episodes: int = 10, env: dict | None = None
+) -> list[float]:
+    """Returns of ``episodes`` deterministic episodes on the plain env (made with the ``env``
+    keywords), from reset seeds ``10_000 + 100 * seed + i``: the same states for both sides."""
     import gymnasium as gym
 
-    env = gym.make(GYM_IDS[task])
+    env = gym.make(GYM_IDS[task], **(env or {}))
     returns = []
     for i in range(episodes):
         obs, _ = env.reset(seed=10_000 + 100 * seed + i)
@@ -141,9 +145,9 @@ def evaluate_returns(task: str, act, seed: int, episodes: int = 10) -> list[floa
     return returns
 
 
-def evaluate(task: str, act, seed: int, episodes: int = 10) -> float:
+def evaluate(task: str, act, seed: int, episodes: int = 10, env: dict | None = None) -> float:
     """Mean return of ``episodes`` deterministic episodes on the plain env."""
-    return float(np.mean(evaluate_returns(task, act, seed, episodes)))
+    return float(np.mean(evaluate_returns(task, act, seed, episodes, env)))
 
 
 @dataclass(frozen=True)
@@ -163,8 +167,11 @@ class EvalCurve:
     the wall and CPU time they took, so that training speed excludes them. Both sides call
     :meth:`maybe` after each update and :meth:`final` at the end."""
 
-    def __init__(self, task: str, seed: int, budget: int, protocol: Protocol) -> None:
+    def __init__(
+        self, task: str, seed: int, budget: int, protocol: Protocol, env: dict | None = None
+    ) -> None:
         self.task, self.seed, self.protocol, self.budget = task, seed, protocol, budget
+        self.env = dict(env or {})
         points = protocol.curve_points
         self.thresholds = [budget * k // points for k in range(1, points)] if points > 1 else []
         self.env_steps: list[int] = []
@@ -174,7 +181,7 @@ class EvalCurve:
 
     def _timed(self, act: Callable, episodes: int) -> list[float]:
         t0, c0 = time.perf_counter(), time.process_time()
-        returns = evaluate_returns(self.task, act, self.seed, episodes)
+        returns = evaluate_returns(self.task, act, self.seed, episodes, self.env)
         self.seconds += time.perf_counter() - t0
         self.cpu_seconds += time.process_time() - c0
         return returns
@@ -232,7 +239,24 @@ def _result(side, task, seed, budget, env_steps, clock, curve: EvalCurve, **extr
     }
 
 
-def run_robench(task: str, seed: int, steps: int, overrides: dict, protocol: Protocol) -> dict:
+def with_env(task, env: dict):
+    """``task`` whose envs are made with the ``env`` keywords as well (a copy; ``task`` itself
+    is unchanged): the robench side of ``--env``. A robot's batched kernel declines an env
+    whose observation it does not compute, and the stepper falls back to Gymnasium's step."""
+    if not env:
+        return task
+    import copy
+
+    variant = copy.copy(task)
+    unwrapped, stepper = task.make_unwrapped, task.make_stepper
+    variant.make_unwrapped = lambda params=None, **kw: unwrapped(params, **{**env, **kw})
+    variant.make_stepper = lambda n, **kw: stepper(n, **{**env, **kw})
+    return variant
+
+
+def run_robench(
+    task: str, seed: int, steps: int, overrides: dict, protocol: Protocol, env: dict | None = None
+) -> dict:
     import robench
     from robench.method import Method
     from robench.ppo.config import PPOConfig
@@ -252,11 +276,11 @@ def run_robench(task: str, seed: int, steps: int, overrides: dict, protocol: Pro
         "n_epochs": 10,
         **overrides,
     }
-    curve = EvalCurve(task, seed, steps, protocol)
+    curve = EvalCurve(task, seed, steps, protocol, env)
     clock = Clock()
     with single_threaded():
         res = train(
-            robench.make_task(task),
+            with_env(robench.make_task(task), env or {}),
             Plain(),
             PPOConfig(**settings),
             steps,
@@ -272,7 +296,7 @@ def run_robench(task: str, seed: int, steps: int, overrides: dict, protocol: Pro
     )  # fmt: skip
 
 
-def run_sb3(task: str, seed: int, steps: int, protocol: Protocol) -> dict:
+def run_sb3(task: str, seed: int, steps: int, protocol: Protocol, env: dict | None = None) -> dict:
     import gymnasium as gym
     import torch
     from stable_baselines3 import PPO
@@ -281,13 +305,16 @@ def run_sb3(task: str, seed: int, steps: int, protocol: Protocol) -> dict:
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     torch.set_num_threads(1)
-    curve = EvalCurve(task, seed, steps, protocol)
+    curve = EvalCurve(task, seed, steps, protocol, env)
     clock = Clock()
+    keywords = dict(env or {})
     # Monitor only records the raw episode returns (the training curve); it changes nothing
-    env = VecNormalize(DummyVecEnv([lambda: Monitor(gym.make(GYM_IDS[task]))]), gamma=0.99)
+    vec = VecNormalize(
+        DummyVecEnv([lambda: Monitor(gym.make(GYM_IDS[task], **keywords))]), gamma=0.99
+    )
     model = PPO(
         "MlpPolicy",
-        env,
+        vec,
         n_steps=STEPS_PER_ITERATION,
         batch_size=64,
         n_epochs=10,
@@ -296,7 +323,7 @@ def run_sb3(task: str, seed: int, steps: int, protocol: Protocol) -> dict:
     )
 
     def act(obs):  # the current policy through the normaliser's current statistics
-        return model.predict(env.normalize_obs(obs[None]), deterministic=True)[0][0]
+        return model.predict(vec.normalize_obs(obs[None]), deterministic=True)[0][0]
 
     class Curves(BaseCallback):
         def __init__(self):
@@ -319,7 +346,7 @@ def run_sb3(task: str, seed: int, steps: int, protocol: Protocol) -> dict:
 
     callback = Curves()
     model.learn(steps, callback=callback)
-    env.training = False
+    vec.training = False
     curve.final(act)
     return _result(
         "sb3", task, seed, steps, model.num_timesteps, clock, curve, train_curve=callback.train
@@ -327,10 +354,10 @@ def run_sb3(task: str, seed: int, steps: int, protocol: Protocol) -> dict:
 
 
 def _job(args: tuple) -> dict:
-    side, task, seed, steps, overrides, protocol = args
+    side, task, seed, steps, overrides, protocol, env = args
     if side == "robench":
-        return run_robench(task, seed, steps, overrides, protocol)
-    return run_sb3(task, seed, steps, protocol)
+        return run_robench(task, seed, steps, overrides, protocol, env)
+    return run_sb3(task, seed, steps, protocol, env)
 
 
 def _value(text: str):
@@ -356,6 +383,28 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
     except (TypeError, ValueError) as e:
         parser.error(f"--set: {e}")
     return overrides
+
+
+def parse_env(parser: argparse.ArgumentParser, items: list[str], robots: list[str]) -> dict:
+    """``--env KEY=VALUE`` items as keywords of every robot's plain v5 env (both sides, and the
+    evaluation), checked before any run starts by making each robot's env with them: a keyword
+    that an env does not take stops with its message."""
+    import gymnasium as gym
+
+    env = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            parser.error(
+                f"--env {item!r}: write KEY=VALUE, e.g. --env include_cfrc_ext_in_observation=false"
+            )
+        env[key.strip()] = _value(value)
+    for task in robots if env else ():
+        try:
+            gym.make(GYM_IDS[task], **env).close()
+        except (TypeError, ValueError) as e:
+            parser.error(f"--env: {GYM_IDS[task]} does not take {env}: {e}")
+    return env
 
 
 def _versions() -> dict:
@@ -422,7 +471,8 @@ def write_reports(path: Path, data: dict, docs: Path | None, figure: bool = True
         f"# learning check: robench's PPO core beside SB3 PPO + VecNormalize, started "
         f"{meta.get('started', '?')}, {meta.get('host', '?')}",
         f"# commit {meta.get('commit')}, versions {meta.get('versions')}",
-        f"# robench overrides {meta.get('overrides') or 'none'}; protocol {meta.get('protocol')}",
+        f"# robench overrides {meta.get('overrides') or 'none'}; env keywords "
+        f"{meta.get('env') or 'none'}; protocol {meta.get('protocol')}",
         f"# scores: mean ± sample std over seeds of the mean deterministic return of "
         f"{meta['protocol']['episodes']} episodes; Reacher's ratio is SB3/robench (its "
         "returns are costs below 0)",
@@ -465,6 +515,14 @@ def main(argv: list[str] | None = None) -> None:
         help="A robench PPO setting (JSON value), e.g. lr_schedule=linear.",
     )
     parser.add_argument(
+        "--env",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="A keyword of the plain v5 env (JSON value), on both sides and in the evaluation, "
+        "e.g. include_cfrc_ext_in_observation=false.",
+    )
+    parser.add_argument(
         "--out",
         type=Path,
         default=ROOT / "benchmarks" / "results" / f"learning-all-{today}.json",
@@ -494,16 +552,21 @@ def main(argv: list[str] | None = None) -> None:
         return
 
     overrides = parse_overrides(parser, args.set)
+    env = parse_env(parser, args.env, args.robots)
     protocol = Protocol(args.episodes, args.curve_points, args.curve_episodes)
     meta = data["meta"]
-    for key, value in (("overrides", overrides), ("protocol", asdict(protocol))):
-        if key in meta and meta[key] != value:
+    stored = dict(meta)
+    if data["runs"]:  # a file from before --env existed ran on the plain envs
+        stored.setdefault("env", {})
+    settings = (("overrides", overrides), ("env", env), ("protocol", asdict(protocol)))
+    for key, value in settings:
+        if key in stored and stored[key] != value:
             raise SystemExit(
-                f"{out} was run with {key} {meta[key]}, not {value}: pass another --out"
+                f"{out} was run with {key} {stored[key]}, not {value}: pass another --out"
             )
 
     meta["plan"] = merge_plan(meta.get("plan", {}), wanted)
-    meta.update(overrides=overrides, protocol=asdict(protocol))
+    meta.update(overrides=overrides, env=env, protocol=asdict(protocol))
     meta.setdefault("started", datetime.now(timezone.utc).isoformat(timespec="seconds"))
     meta.setdefault("host", f"{platform.node()} ({os.cpu_count()} cores, {platform.machine()})")
     from robench.trial import _git_commit  # the commit a trial's provenance records
@@ -516,7 +579,7 @@ def main(argv: list[str] | None = None) -> None:
         f"({args.workers} worker{'s' * (args.workers > 1)}); rerun the same command to resume",
         flush=True,
     )
-    jobs = [(side, task, seed, steps, overrides, protocol) for side, task, seed, steps in todo]
+    jobs = [(side, task, seed, steps, overrides, protocol, env) for side, task, seed, steps in todo]
     t_start = time.perf_counter()
 
     def finished(i: int, result: dict) -> None:

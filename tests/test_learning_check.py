@@ -206,6 +206,46 @@ def test_a_bad_setting_stops_before_any_run(tmp_path, capsys, item, message):
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    "item, message",
+    [
+        ("include_cfrc_ext=false", "does not take"),
+        ("include_cfrc_ext_in_observation", "write KEY=VALUE"),
+    ],
+)
+def test_a_bad_env_keyword_stops_before_any_run(tmp_path, capsys, item, message):
+    out = tmp_path / "x.json"
+    with pytest.raises(SystemExit):
+        learning.main(["--robots", "ant", "--env", item, "--out", str(out)])
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_env_keywords_reach_the_robench_side_and_leave_the_task_alone():
+    """Hopper-v5 observes 11 numbers; with its x position kept, 12. The copy's envs and its
+    stepper (the batched kernel declines this layout: Gymnasium's own step) get the keyword,
+    the registered task does not."""
+    import robench
+
+    task = robench.make_task("hopper")
+    keep_x = learning.with_env(task, {"exclude_current_positions_from_observation": False})
+    assert keep_x.make_unwrapped().observation_space.shape == (12,)
+    stepper = keep_x.make_stepper(2)
+    assert stepper.observation_space.shape == (12,)
+    assert type(stepper).__name__ == "GymStepper"
+    assert task.make_unwrapped().observation_space.shape == (11,)
+    assert learning.with_env(task, {}) is task
+    seen = []  # the evaluation's env observes the same 12
+
+    def act(obs):
+        seen.append(obs.shape)
+        return [0.0, 0.0, 0.0]
+
+    keyword = {"exclude_current_positions_from_observation": False}
+    assert len(learning.evaluate_returns("hopper", act, 2, 1, keyword)) == 1
+    assert set(seen) == {(12,)}
+
+
 def test_eval_curve_thresholds():
     curve = learning.EvalCurve("hopper", 2, 1000, learning.Protocol(curve_points=4))
     assert curve.thresholds == [250, 500, 750]
