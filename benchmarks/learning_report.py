@@ -410,7 +410,7 @@ def plot_curves(runs: Sequence[Mapping], robots: Sequence[Robot], path: Path) ->
 
     steps = FuncFormatter(lambda x, _: f"{x / 1e6:g}M" if abs(x) >= 1e6 else f"{x / 1e3:g}k")
 
-    cols = 3
+    cols = max(1, min(3, len(robots)))  # a one-robot file gets one panel
     rows = max(1, -(-len(robots) // cols))
     fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.8 * rows), squeeze=False)
     colours = {"robench": "tab:blue", "sb3": "tab:orange"}
@@ -445,7 +445,8 @@ def plot_curves(runs: Sequence[Mapping], robots: Sequence[Robot], path: Path) ->
             ax.text(0.5, 0.5, "not run yet", ha="center", va="center", transform=ax.transAxes)
     for ax in list(axes.flat)[len(robots) :]:
         ax.axis("off")
-    fig.suptitle("Learning check: robench's PPO core beside SB3 PPO + VecNormalize", fontsize=13)
+    title = "Learning check: robench's PPO core beside SB3 PPO + VecNormalize"
+    fig.suptitle(title if cols > 1 else "Learning check: robench beside SB3", fontsize=13)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
