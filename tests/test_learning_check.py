@@ -191,32 +191,19 @@ def test_plan_merge_and_alternating_resume():
 
 
 @pytest.mark.parametrize(
-    "item, message",
+    "flag, item, message",
     [
-        ("advantag_norm=batch", "did you mean 'advantage_norm'"),
-        ("advantage_norm=sideways", "must be one of"),
-        ("advantage_norm", "write KEY=VALUE"),
+        ("--set", "advantag_norm=batch", "did you mean 'advantage_norm'"),
+        ("--set", "advantage_norm=sideways", "must be one of"),
+        ("--set", "advantage_norm", "write KEY=VALUE"),
+        ("--env", "include_cfrc_ext=false", "Reacher-v5 does not take"),
+        ("--env", "include_cfrc_ext_in_observation", "write KEY=VALUE"),
     ],
 )
-def test_a_bad_setting_stops_before_any_run(tmp_path, capsys, item, message):
+def test_a_bad_setting_or_env_keyword_stops_before_any_run(tmp_path, capsys, flag, item, message):
     out = tmp_path / "x.json"
     with pytest.raises(SystemExit):
-        learning.main(["--robots", "reacher", "--set", item, "--out", str(out)])
-    assert message in capsys.readouterr().err
-    assert not out.exists()
-
-
-@pytest.mark.parametrize(
-    "item, message",
-    [
-        ("include_cfrc_ext=false", "does not take"),
-        ("include_cfrc_ext_in_observation", "write KEY=VALUE"),
-    ],
-)
-def test_a_bad_env_keyword_stops_before_any_run(tmp_path, capsys, item, message):
-    out = tmp_path / "x.json"
-    with pytest.raises(SystemExit):
-        learning.main(["--robots", "ant", "--env", item, "--out", str(out)])
+        learning.main(["--robots", "reacher", "ant", flag, item, "--out", str(out)])
     assert message in capsys.readouterr().err
     assert not out.exists()
 
