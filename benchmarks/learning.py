@@ -145,9 +145,9 @@ def evaluate_returns(
     return returns
 
 
-def evaluate(task: str, act, seed: int, episodes: int = 10, env: dict | None = None) -> float:
+def evaluate(task: str, act, seed: int, episodes: int = 10) -> float:
     """Mean return of ``episodes`` deterministic episodes on the plain env."""
-    return float(np.mean(evaluate_returns(task, act, seed, episodes, env)))
+    return float(np.mean(evaluate_returns(task, act, seed, episodes)))
 
 
 @dataclass(frozen=True)
@@ -307,10 +307,9 @@ def run_sb3(task: str, seed: int, steps: int, protocol: Protocol, env: dict | No
     torch.set_num_threads(1)
     curve = EvalCurve(task, seed, steps, protocol, env)
     clock = Clock()
-    keywords = dict(env or {})
     # Monitor only records the raw episode returns (the training curve); it changes nothing
     vec = VecNormalize(
-        DummyVecEnv([lambda: Monitor(gym.make(GYM_IDS[task], **keywords))]), gamma=0.99
+        DummyVecEnv([lambda: Monitor(gym.make(GYM_IDS[task], **(env or {})))]), gamma=0.99
     )
     model = PPO(
         "MlpPolicy",
@@ -367,17 +366,23 @@ def _value(text: str):
         return text
 
 
+def _key_values(parser: argparse.ArgumentParser, flag: str, items: list[str], example: str):
+    """``KEY=VALUE`` items (JSON values) as a dict; a malformed item stops with an example."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            parser.error(f"{flag} {item!r}: write KEY=VALUE, e.g. {flag} {example}")
+        out[key.strip()] = _value(value)
+    return out
+
+
 def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
     """``--set KEY=VALUE`` items as robench PPO settings, checked before any run starts: an
     unknown key or a bad value stops with the setting's own message (and a did-you-mean)."""
     from robench.ppo.config import PPOConfig
 
-    overrides = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            parser.error(f"--set {item!r}: write KEY=VALUE, e.g. --set lr_schedule=linear")
-        overrides[key.strip()] = _value(value)
+    overrides = _key_values(parser, "--set", items, "lr_schedule=linear")
     try:
         PPOConfig.from_dict(overrides)
     except (TypeError, ValueError) as e:
@@ -391,14 +396,7 @@ def parse_env(parser: argparse.ArgumentParser, items: list[str], robots: list[st
     that an env does not take stops with its message."""
     import gymnasium as gym
 
-    env = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            parser.error(
-                f"--env {item!r}: write KEY=VALUE, e.g. --env include_cfrc_ext_in_observation=false"
-            )
-        env[key.strip()] = _value(value)
+    env = _key_values(parser, "--env", items, "include_cfrc_ext_in_observation=false")
     for task in robots if env else ():
         try:
             gym.make(GYM_IDS[task], **env).close()
