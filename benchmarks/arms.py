@@ -17,6 +17,10 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
+import robench  # noqa: F401  first: it pins the numeric kernels before numpy loads
+
+# isort: split
+
 import numpy as np
 import pandas as pd
 

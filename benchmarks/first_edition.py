@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import functools
 
+import robench  # noqa: F401  first: it pins the numeric kernels before numpy loads
+
+# isort: split
+
 import numpy as np
 import pandas as pd
 from arms import ROOT, UOR, num

@@ -6,6 +6,10 @@ from __future__ import annotations
 
 import json
 
+import robench  # noqa: F401  first: it pins the numeric kernels before numpy loads
+
+# isort: split
+
 import numpy as np
 from arms import ROOT, num
 

@@ -45,6 +45,11 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 import learning_report as report
+
+import robench
+
+# isort: split
+
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -257,7 +262,6 @@ def with_env(task, env: dict):
 def run_robench(
     task: str, seed: int, steps: int, overrides: dict, protocol: Protocol, env: dict | None = None
 ) -> dict:
-    import robench
     from robench.method import Method
     from robench.ppo.config import PPOConfig
     from robench.ppo.trainer import train

@@ -13,6 +13,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import robench as _robench  # noqa: F401  first: it pins the numeric kernels before numpy loads
+
+# isort: split
+
 import numpy as np
 
 ROBOTS = ("hopper", "half-cheetah", "walker2d", "ant", "humanoid", "reacher")

@@ -32,6 +32,10 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import robench
+
+# isort: split
+
 import numpy as np
 
 PARTS = (
@@ -108,7 +112,6 @@ def instrument(stepper, timer: Timer) -> None:
 
 
 def profile(task_name: str, num_envs: int, steps: int, physics: str | None) -> dict:
-    import robench
     from robench.ppo.config import PPOConfig
     from robench.ppo.policy import Policy
     from robench.ppo.rollout import collect

@@ -13,6 +13,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import robench as _robench  # noqa: F401  first: it pins the numeric kernels before numpy loads
+
+# isort: split
+
 import pandas as pd
 
 from robench.folder import CURVE

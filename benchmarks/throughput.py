@@ -32,6 +32,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
+import robench
+
+# isort: split
+
 import gymnasium as gym
 import numpy as np
 
@@ -122,7 +126,6 @@ class Rollouts:
 
 
 def robench_train_steps_per_second(task_name: str, steps: int, num_envs: int) -> float:
-    import robench
     from robench.method import make_method
     from robench.ppo.config import PPOConfig
     from robench.ppo.trainer import train
@@ -158,9 +161,9 @@ def main() -> None:
     parser.add_argument("--num-envs", type=int, default=8, help="robench envs per process")
     parser.add_argument("--profile", action="store_true", help="cProfile robench's training")
     args = parser.parse_args()
+    from robench import numeric
 
-    import robench
-
+    print(f"numeric platform: {numeric.describe()}")
     task = robench.make_task(args.task)
     raw_env = gym.make(task.plain_gym_id).unwrapped
     rollouts = Rollouts(task, args.num_envs)

@@ -24,6 +24,10 @@ import argparse
 import sys
 from pathlib import Path
 
+import robench  # noqa: F401  first: it pins the numeric kernels before numpy loads
+
+# isort: split
+
 import numpy as np
 import pandas as pd
 

@@ -27,6 +27,11 @@ from pathlib import Path
 
 import arms
 import first_edition
+
+import robench  # noqa: F401  first: it pins the numeric kernels before numpy loads
+
+# isort: split
+
 import numpy as np
 import pandas as pd
 from arms import UOR, num

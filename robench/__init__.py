@@ -10,6 +10,11 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from robench import numeric as _numeric
+
+# before anything imports numpy: the same kernels, so the same bits, on every x86-64-v3 CPU
+_numeric.pin()
+
 __version__ = "0.1.0"
 
 # public name -> defining module; resolved lazily by __getattr__ (PEP 562).

@@ -158,8 +158,11 @@ def source_files() -> list[tuple[str, Path]]:
 
 
 def provenance() -> dict[str, Any]:
-    """Package versions, git commit, date and host of this run."""
+    """Package versions, numeric platform (:mod:`robench.numeric`), git commit, date and
+    host of this run."""
     from importlib.metadata import PackageNotFoundError, version
+
+    from robench import numeric
 
     versions = {}
     for pkg in ("robench", "numpy", "scipy", "gymnasium", "mujoco", "pandas"):
@@ -169,6 +172,7 @@ def provenance() -> dict[str, Any]:
             versions[pkg] = None
     return {
         "versions": versions,
+        "numeric_platform": numeric.record(),
         "python": platform.python_version(),
         "git_commit": _git_commit(),
         "source_hash": source_hash(),

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+# First, before any test module or plugin imports numpy: robench pins the numeric kernels
+# (robench/numeric.py), so the golden digests are the same bits on every x86-64-v3 CPU.
+import robench  # noqa: F401
+
 
 def pytest_addoption(parser) -> None:
     parser.addoption(

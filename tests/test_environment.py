@@ -31,10 +31,14 @@ def test_the_mismatch_line_counts_the_trials_and_says_what_it_means():
     provs = [_prov(), _prov(), _prov(mujoco="4.1.0"), {"versions": {"robench": "0.1.0"}}]
     line = environment.mismatch_line(provs, now)
     assert line is not None and "\n" not in line
-    assert line.startswith("2 of 3 finished trials ran under mujoco 4.0.1 (installed 4.1.0)")
+    # every finished trial counts, the one that recorded no versions too
+    assert line.startswith("2 of 4 finished trials ran under mujoco 4.0.1 (installed 4.1.0)")
+    assert "; 4 of 4 finished trials recorded no numeric platform" in line
     assert "stay done" in line and "round-off" in line and "bit-identical" in line
     assert "requirements/lock.txt" in line
-    assert environment.mismatch_line([_prov()], dict(LOCKED)) is None
+    here = {"numeric_platform": {"id": "x86_64 numpy:X86_V3 openblas:Haswell"}}
+    now_here = {**LOCKED, "platform": here["numeric_platform"]["id"]}
+    assert environment.mismatch_line([{**_prov(), **here}], now_here) is None
     assert environment.mismatch_line([], now) is None
 
 
@@ -42,9 +46,9 @@ def test_the_mixed_line_names_each_set_with_its_count():
     provs = [_prov(), _prov(), _prov(mujoco="4.1.0")]
     line = environment.mixed_line(provs)
     assert line == (
-        "the trials pooled here ran under 2 sets of simulator/numpy/gymnasium versions "
-        "(mujoco 4.0.1, numpy 2.4.6, gymnasium 1.4.0: 2; mujoco 4.1.0, numpy 2.4.6, "
-        "gymnasium 1.4.0: 1); their numbers may differ in round-off"
+        "the trials pooled here ran under 2 sets of simulator/numpy/gymnasium versions and "
+        "numeric platforms (mujoco 4.0.1, numpy 2.4.6, gymnasium 1.4.0: 2; mujoco 4.1.0, "
+        "numpy 2.4.6, gymnasium 1.4.0: 1); their numbers may differ in round-off"
     )
     assert environment.mixed_line([_prov(), _prov()]) is None
 

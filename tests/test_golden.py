@@ -8,9 +8,11 @@ the current versions, ``tests/golden/core-v<C>/<method>-v<M>.json`` (one entry p
 which carries the task version). A refactor, a docstring or a bit-identical speed-up leaves
 every digest as it is; a change of numbers fails with one line that says what to bump.
 
-The golden files record the simulator, numpy and Gymnasium versions they were made with
-(``environment``, :mod:`robench.environment`); under other installed versions the test fails
-first with one line naming both, since the digests then say nothing about the code.
+The golden files record the simulator, numpy and Gymnasium versions they were made with and the
+numeric platform (``environment``, :mod:`robench.environment`, :mod:`robench.numeric`); under
+other installed versions, or on another numeric platform (an ARM machine, a CPU without AVX2,
+a process whose kernels could not be pinned), the test fails first with one line naming both,
+since the digests then say nothing about the code.
 
 Regenerate after a deliberate bump (never to make a failing refactor pass):
 
@@ -29,7 +31,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from robench import environment
+from robench import environment, numeric
 from robench.trial import EvalConfig, TrialSpec, run_trial
 from robench.versions import CORE_VERSION
 
@@ -121,11 +123,21 @@ def environment_failure(recorded: dict | None, current: dict | None = None) -> s
     is not the one its golden file was made with (None when they agree)."""
     if not isinstance(recorded, dict):
         return "the golden file records no environment: regenerate it under the locked versions"
+    if environment.PLATFORM not in recorded:
+        return "the golden file records no numeric platform: regenerate it on a pinned machine"
     diff = environment.differences(recorded, current)
     if not diff:
         return None
+    if environment.PLATFORM in diff and len(diff) == 1:
+        was, now = diff[environment.PLATFORM]
+        return (
+            f"numeric platform {now} here, golden files made on {was}: the digests compare "
+            f"other CPU kernels, not the code; {environment.PLATFORM_FIX}"
+        )
     changes = ", ".join(
-        f"{name} {now} installed, golden files made with {was}" for name, (was, now) in diff.items()
+        f"{name} {now} installed, golden files made with {was}"
+        for name, (was, now) in diff.items()
+        if name != environment.PLATFORM
     )
     return (
         f"{changes}: the digests compare other physics, not the code; {environment.FIX}. "
@@ -149,7 +161,8 @@ def test_golden_outputs(method, write_golden):
         path.parent.mkdir(parents=True, exist_ok=True)
         body = {
             "core_version": CORE_VERSION,
-            "environment": {k: v for k, v in environment.installed().items() if v},
+            "environment": {k: v for k, v in environment.here().items() if v},
+            "numeric_platform": numeric.record(),
             "method": method,
             "trials": measured,
         }
@@ -201,17 +214,31 @@ def test_every_builtin_method_is_pinned():
 def test_golden_files_record_the_declared_environment():
     """Every golden file of the current core version was made under the versions that core
     version stands for (:data:`robench.environment.DECLARED`), which the lock installs."""
-    declared = environment.DECLARED[CORE_VERSION]
+    declared = {
+        **environment.DECLARED[CORE_VERSION],
+        environment.PLATFORM: numeric.DECLARED[CORE_VERSION],
+    }
     for path in sorted((GOLDEN / f"core-v{CORE_VERSION}").glob("*.json")):
-        assert json.loads(path.read_text()).get("environment") == declared, path.name
+        body = json.loads(path.read_text())
+        if body.get("core_version") != CORE_VERSION or "numeric_platform" not in body:
+            continue  # a file of a retired method version, kept as it was made
+        assert body.get("environment") == declared, path.name
+        assert body["numeric_platform"]["id"] == declared[environment.PLATFORM], path.name
 
 
 def test_an_environment_mismatch_fails_first_in_one_line_naming_both_versions():
-    recorded = {"mujoco": "4.0.1", "numpy": "2.4.6", "gymnasium": "1.4.0"}
+    here = "x86_64 numpy:X86_V3 openblas:Haswell"
+    recorded = {"mujoco": "4.0.1", "numpy": "2.4.6", "gymnasium": "1.4.0", "platform": here}
     line = environment_failure(recorded, {**recorded, "mujoco": "4.1.0"})
     assert line is not None and "\n" not in line
     assert line.startswith("mujoco 4.1.0 installed, golden files made with 4.0.1")
     assert environment_failure(recorded, dict(recorded)) is None
+    elsewhere = "aarch64 numpy:ASIMD openblas:NEOVERSEN1"
+    line = environment_failure(recorded, {**recorded, "platform": elsewhere})
+    assert line.startswith(f"numeric platform {elsewhere} here, golden files made on {here}")
+    assert "\n" not in line
+    unrecorded = {k: v for k, v in recorded.items() if k != "platform"}
+    assert "records no numeric platform" in environment_failure(unrecorded, recorded)
 
 
 @pytest.mark.parametrize("rule", ["weighted", "group"])
@@ -220,7 +247,11 @@ def test_every_advantage_rule_keeps_equal_and_zero_one_weights_exact(method, rul
     """DR's equal weights and EPOpt's and MRPO's 0/1 weights give the golden numbers under
     every advantage rule, bit for bit, so their stored trials hold whatever rule a suite
     picks (the rule enters the trial id, the numbers do not change)."""
-    golden = json.loads(golden_path(method).read_text())["trials"]
+    body = json.loads(golden_path(method).read_text())
+    failure = environment_failure(body.get("environment"))
+    if failure:
+        pytest.fail(failure, pytrace=False)
+    golden = body["trials"]
     for task in TASKS:
         spec = golden_spec(method, task)
         spec.ppo["advantage_norm"] = rule

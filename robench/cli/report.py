@@ -138,6 +138,9 @@ def report_command(
             highlight=False,
             soft_wrap=True,
         )
+    platform = report.provenance.get("platform_note")
+    if platform:
+        err_console.print(f"[yellow]note:[/] {platform}", highlight=False, soft_wrap=True)
 
 
 def _note_other_code(cores: dict[str, int]) -> None:

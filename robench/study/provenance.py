@@ -17,7 +17,9 @@ def trial_provenance(planned: pd.DataFrame) -> dict[str, Any]:
     ``first``/``last`` (the earliest and latest finishing dates, ISO 8601), ``environments``
     (the simulator, numpy and Gymnasium versions, ``"mujoco 4.0.1, numpy 2.4.6, gymnasium
     1.4.0"``: trials; ``unrecorded`` for a record without them) and ``environment_mixed`` (one
-    line when the trials ran under more than one such set, else None)."""
+    line when the trials ran under more than one such set, else None) and ``platform_note``
+    (one line when trials were made on another numeric platform than this process's, or
+    recorded none, else None)."""
     from collections import Counter
 
     from robench import environment
@@ -52,6 +54,7 @@ def trial_provenance(planned: pd.DataFrame) -> dict[str, Any]:
         "plugins": dict(plugins.most_common()),
         "environments": _environments(provenances),
         "environment_mixed": environment.mixed_line(provenances),
+        "platform_note": environment.platform_line(provenances),
         "first": min(dates) if dates else None,
         "last": max(dates) if dates else None,
     }
