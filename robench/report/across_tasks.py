@@ -96,7 +96,9 @@ def add_aggregates(
     if refs.claims and not normalised.empty:
         from robench.report.claims import assess_claims, claims_coverage
 
-        claims = assess_claims(report, refs.claims, references=refs, reps=reps, seed=seed)
+        claims = assess_claims(
+            report, refs.claims, references=refs, reps=reps, seed=seed, root=root
+        )
         claims.attrs["quotes"] = {c.name: (c.quote, c.source) for c in refs.claims if c.quote}
         claims.attrs["coverage"] = claims_coverage(report, refs.claims, seed=seed)
         report.claims = claims

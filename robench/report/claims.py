@@ -24,6 +24,14 @@ test set and claimant method, :func:`assess_claims` gives:
 - **k effect**: per method and consecutive pair of ks, the least-squares slope over the sorted
   groups of the normalised ART difference (:func:`robench.inference.art_slope`), with a
   bootstrap over seeds; below 0 supports the claim.
+- **budget effect**: per method and comparator (every one of ``against``), the change of the
+  IQM difference of normalised scores from an early budget to the full one, with its interval,
+  measured twice: within the same trials on the held-out curve (the point at ``early`` of the
+  budget against the last point, both normalised by the in-range references; a paired
+  bootstrap, the same seeds resampled at both points), and on each test set against the
+  trials of the ``early_suite`` store (those of the same seeds; each budget normalised by its
+  own references, the two bootstraps independent). A change above 0 (the method gains on the
+  comparator with the budget) supports the claim, one below 0 contradicts it.
 
 The verdict rule (:func:`verdict`): ``better``: *supported* when both intervals lie above no
 effect (difference > 0 and P(better) > 0.5), *contradicted* when both lie below; otherwise
@@ -45,7 +53,7 @@ import pandas as pd
 from robench import aggregate, inference
 from robench.folder import EVAL
 from robench.report.names import method_label
-from robench.report.tables import Report, trial_dirs
+from robench.report.tables import Report, nearest_k, trial_dirs
 from robench.study.report_block import MOST, Claim, References
 
 __all__ = [
@@ -372,6 +380,158 @@ def _k_effect_rows(report: Report, claim: Claim, reps: int, seed: int) -> list[d
     return rows
 
 
+def _early_report(report: Report, claim: Claim, root, references: References | None, reps, seed):
+    """The ``early_suite`` store's report on the same tasks, or None where it is absent."""
+    from pathlib import Path
+
+    from robench.report.build import build_report
+
+    if root is None or not (Path(root) / str(claim.early_suite)).is_dir():
+        return None
+    # the same references, without the claims (the early store's report assesses none)
+    refs = None if references is None else References(references.low, references.high,
+                                                       references.tasks)  # fmt: skip
+    return build_report(
+        root, claim.early_suite, seed=seed, n_resamples=reps, references=refs,
+        tasks=list(report.tasks),
+    )  # fmt: skip
+
+
+def _seeds_of(report: Report) -> set[int]:
+    p = report.planned
+    return set(p[p.status == "done"].seed.astype(int)) if "seed" in p else set()
+
+
+def _curve_runs(report: Report, claim: Claim, method: str, rival: str) -> tuple[dict, dict]:
+    """Per task, the held-out curve's normalised ``(late, early)`` runs of method and rival:
+    :class:`~robench.inference.TaskRuns` at the last point and at ``claim.early``."""
+    from robench.report.learning_curves import points
+
+    late, early = {}, {}
+    table = getattr(report, "references", None)
+    if table is None or table.empty:
+        return late, early
+    refs = table[(table.test_set == report.test_sets[0]) & (table.metric == claim.metric)]
+    if "used" in refs:
+        refs = refs[refs.used.astype(bool)]
+    for row in refs.itertuples():
+        sides = []
+        for name in (method, rival):
+            k = nearest_k(report, name, row.task, _metric_k(claim.metric))
+            frame = points(report, name, row.task, k, claim.metric)
+            if frame.empty:
+                break
+            top = frame.share.max()
+            at = frame.share.unique()[np.argmin(np.abs(frame.share.unique() - claim.early * top))]
+            by_trial = frame.set_index(["trial_id", "share"])["value"]
+            trials = sorted(set(frame.trial_id))
+            end = np.array([by_trial.get((t, top), np.nan) for t in trials], float)
+            mid = np.array([by_trial.get((t, at), np.nan) for t in trials], float)
+            keep = np.isfinite(end) & np.isfinite(mid)
+            sides.append((end[keep], mid[keep]))
+        if len(sides) < 2 or min(s[0].size for s in sides) < 2:
+            continue
+        low, high = inference.Reference(float(row.low)), inference.Reference(float(row.high))
+        late[row.task] = inference.TaskRuns(sides[0][0], sides[1][0], low, high)
+        early[row.task] = inference.TaskRuns(sides[0][1], sides[1][1], low, high)
+    return late, early
+
+
+def _metric_k(metric: str) -> float:
+    from robench.report.tables import PAPER_METRICS
+
+    return PAPER_METRICS[metric][1] if metric in PAPER_METRICS else float(metric[1:])
+
+
+def _change_row(claim, test_set, method, rival, role, late, early, streams, reps) -> dict:
+    """A budget-effect row: the change of the IQM difference from ``early`` to ``late``."""
+    p_late, b_late = inference.renormalised_replicates(
+        late, inference.iqm_difference_of, reps=reps, seed=streams[0]
+    )
+    p_early, b_early = inference.renormalised_replicates(
+        early, inference.iqm_difference_of, reps=reps, seed=streams[1]
+    )
+    d = inference.percentile_interval(p_late - p_early, b_late - b_early)
+    p_for, p_against = inference.p_values(b_late - b_early, 0.0)
+    return {
+        "claim": claim.name, "kind": claim.kind, "test_set": test_set, "metric": claim.metric,
+        "method": method, "comparator": rival, "role": role, "threshold": 0.0,
+        "diff": d.point, "diff_lo": d.low, "diff_hi": d.high, "p_improve": np.nan,
+        "p_lo": np.nan, "p_hi": np.nan, "n_tasks": len(late), "p_for": p_for,
+        "p_against": p_against,
+        "verdict": verdict("better", d.point, d.low, d.high, np.nan, np.nan),
+        "tasks_holding": np.nan, "tasks_needed": np.nan, "per_task_verdict": "",
+        "per_task_counts": f"at {p_early:+.2f}, then {p_late:+.2f}",
+    }  # fmt: skip
+
+
+def _budget_effect_rows(report, claim, references, root, reps, seed, min_runs) -> list[dict]:
+    """Per method and comparator: the change with the budget on the held-out curve, and per
+    test set against the early store's trials of the same seeds."""
+    rows = []
+    share = _share_words(float(claim.early))
+    for method in claim.methods:
+        for rival in claim.against:
+            late, early = _curve_runs(report, claim, method, rival)
+            if late:
+                stream = aggregate._stream(seed, "budget", claim.name, method, rival)
+                rows.append(
+                    _change_row(
+                        claim,
+                        "held-out",
+                        method,
+                        rival,
+                        f"held-out {share} → end",
+                        late,
+                        early,
+                        (stream, stream),
+                        reps,
+                    )
+                )  # fmt: skip  (one stream: the same seeds resampled at both points)
+    before = _early_report(report, claim, root, references, reps, seed)
+    if before is None or before.normalised.empty:
+        return rows
+    seeds = _seeds_of(report)
+    for test_set in claim.test_sets or tuple(report.test_sets):
+        frame = _frame(report, test_set, claim.metric)
+        then = _frame(before, test_set, claim.metric)
+        then = then[then.seed.astype(int).isin(seeds)] if "seed" in then else then
+        if frame.empty or then.empty:
+            continue
+        for method in claim.methods:
+            for rival in claim.against:
+                late = _task_runs(
+                    _raw(frame, method, min_runs), _raw(frame, rival, min_runs),
+                    _references(report, references, frame, test_set, claim.metric, method,
+                                rival),
+                )  # fmt: skip
+                early = _task_runs(
+                    _raw(then, method, min_runs), _raw(then, rival, min_runs),
+                    _references(before, references, then, test_set, claim.metric, method,
+                                rival),
+                )  # fmt: skip
+                tasks = sorted(set(late) & set(early))
+                if not tasks:
+                    continue
+                streams = (
+                    aggregate._stream(seed, "budget", claim.name, test_set, method, rival),
+                    aggregate._stream(seed, "budget-early", claim.name, test_set, method, rival),
+                )
+                rows.append(_change_row(
+                    claim, test_set, method, rival, f"vs {claim.early_suite}",
+                    {t: late[t] for t in tasks}, {t: early[t] for t in tasks}, streams, reps,
+                ))  # fmt: skip
+    return rows
+
+
+def _share_words(share: float) -> str:
+    """``1/8`` for 0.125, else the share as a percentage."""
+    from fractions import Fraction
+
+    f = Fraction(share).limit_denominator(64)
+    return f"{f.numerator}/{f.denominator}" if abs(float(f) - share) < 1e-9 else f"{share:.0%}"
+
+
 def assess_claims(
     report: Report,
     claims: Sequence[Claim],
@@ -380,6 +540,7 @@ def assess_claims(
     reps: int = 2000,
     seed: int = 0,
     min_runs: int = 2,
+    root=None,
 ) -> pd.DataFrame:
     """One row per claim, test set, claimant method and comparator role
     (:data:`CLAIM_COLUMNS`), with Holm's correction over all of them; the per-task rows in
@@ -390,7 +551,8 @@ def assess_claims(
     comparator without such a task gives no row. With ``references`` (the suite's), a
     reference that is a method's mean has its runs resampled in every replicate; without, the
     report's normalised scores are taken as given. Intervals are 95%, from ``reps``
-    stratified-bootstrap replicates seeded per row (the same store gives the same table)."""
+    stratified-bootstrap replicates seeded per row (the same store gives the same table).
+    ``root``: the results folder, where a ``budget effect`` finds its ``early_suite``."""
     if min_runs < 1:
         raise ValueError(f"min_runs must be >= 1, got {min_runs}")
     rows: list[dict] = []
@@ -398,6 +560,9 @@ def assess_claims(
     for claim in claims:
         if claim.kind == "k effect":
             rows += _k_effect_rows(report, claim, reps, seed)
+            continue
+        if claim.kind == "budget effect":
+            rows += _budget_effect_rows(report, claim, references, root, reps, seed, min_runs)
             continue
         chosen = None
         if claim.comparator == "strongest" and claim.select == "validation":

@@ -55,13 +55,17 @@ ROLE_NOTES = {
 def _row(r) -> list[str]:
     if r.kind == "k effect":
         against, what = r.role, "slope"
+    elif r.kind == "budget effect":  # the role says where the change is measured
+        against, what = f"{method_label(r.comparator)} ({r.role})", "Δ"
     else:
         note = ROLE_NOTES.get(r.role, r.role)
         against = method_label(r.comparator) + (f" ({note})" if note else "")
         what = "IQM"
     per_task = ""
     counts = r.per_task_counts if isinstance(r.per_task_counts, str) else ""
-    if r.kind != "k effect" and counts:
+    if r.kind == "budget effect":
+        per_task = f"difference {counts}" if counts else ""
+    elif r.kind != "k effect" and counts:
         per_task = f"point favours vs {counts}"
     if r.per_task_verdict:
         per_task = (

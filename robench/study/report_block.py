@@ -54,7 +54,7 @@ class ReportError(ValueError):
         self.code = code
 
 
-KINDS = ("better", "not worse", "k effect")
+KINDS = ("better", "not worse", "k effect", "budget effect")
 PER_TASK = ("", "each", "most", "count")
 MOST = 0.5
 """``per_task: most`` holds when the per-task part holds on more than this share of the tasks
@@ -72,9 +72,13 @@ class Claim:
         methods: The methods that make the claim; each is assessed on its own.
         against: The comparators (none for ``k effect``).
         kind: ``better`` (the methods beat the comparator), ``not worse`` (within ``margin``
-            of it: "close to", "no worse", "comparable") or ``k effect`` (on ``task``, for
+            of it: "close to", "no worse", "comparable"), ``k effect`` (on ``task``, for
             each consecutive pair of ``ks``, the normalised ART difference falls with the
-            group index: its least-squares slope over the ``groups`` is below 0).
+            group index: its least-squares slope over the ``groups`` is below 0) or ``budget
+            effect`` (for each method and comparator, how the normalised difference on
+            ``metric`` changes from the early budget to the full one: within the same trials
+            on the held-out curve, its ``early`` point against its end, and on the test sets
+            against the ``early_suite`` store's trials of the same seeds).
         margin: For ``not worse``: how far below the comparator, in normalised score (1 = the
             high reference's gain over the low one), still counts as no worse.
         test_sets: The test sets it is assessed on (all of the report's when empty).
@@ -94,13 +98,17 @@ class Claim:
         task: For ``k effect``: the task (the paper: Half Cheetah).
         ks: For ``k effect``: the preference degrees, in order (the paper: 0, 1, 5, 21).
         groups: For ``k effect``: the equal-size groups of sorted test returns (10).
+        early: For ``budget effect``: the share of the budget at which the held-out curve
+            gives the early point (0.125: 10⁶ of 8 × 10⁶ env steps).
+        early_suite: For ``budget effect``: the suite (in the same results folder) whose
+            trials of the same tasks, methods, ks and seeds ran at the early budget.
     """
 
     name: str
     metric: str = ""
     methods: tuple[str, ...] = ()
     against: tuple[str, ...] = ()
-    kind: Literal["better", "not worse", "k effect"] = "better"
+    kind: Literal["better", "not worse", "k effect", "budget effect"] = "better"
     margin: float = 0.0
     test_sets: tuple[str, ...] = ()
     quote: str = ""
@@ -112,6 +120,8 @@ class Claim:
     task: str | None = None
     ks: tuple[float, ...] = ()
     groups: int = 10
+    early: float | None = None
+    early_suite: str | None = None
 
     def __post_init__(self) -> None:
         where = f"claim {self.name!r}"
@@ -122,6 +132,21 @@ class Claim:
         if self.kind == "k effect":
             self._check_k_effect(where)
             return
+        if self.kind == "budget effect":
+            if self.early is None or not 0 < self.early < 1:
+                raise ValueError(
+                    f"{where}: a budget effect needs early, the share of the budget of its "
+                    f"early point, between 0 and 1 (0.125 for 1/8), got {self.early!r}"
+                )
+            if not self.early_suite:
+                raise ValueError(
+                    f"{where}: a budget effect needs early_suite, the suite whose trials ran "
+                    "at the early budget"
+                )
+            if self.margin or self.per_task or self.fixed:
+                raise ValueError(f"{where}: a budget effect takes no margin, per_task or fixed")
+        elif self.early is not None or self.early_suite is not None:
+            raise ValueError(f"{where}: early and early_suite go with kind: budget effect")
         if not _METRIC.fullmatch(self.metric):
             raise ValueError(
                 f"{where}: metric must be E<k> (E0, E1, E21, …) or worst10, got {self.metric!r}"
@@ -222,6 +247,8 @@ CLAIM_KEYS = (
     "task",
     "ks",
     "groups",
+    "early",
+    "early_suite",
 )
 
 
@@ -262,7 +289,8 @@ def parse_claims(data: Any, where: str = "report.claims") -> tuple[Claim, ...]:
             if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
                 raise ReportError(f"{w}.{key}: must be a list of names, got {short(v)}", code=2)
             values[key] = tuple(v)
-        for key in ("name", "metric", "quote", "source", "comparator", "task", "fixed"):
+        for key in ("name", "metric", "quote", "source", "comparator", "task", "fixed",
+                    "early_suite"):  # fmt: skip
             v = values.get(key)
             if v is not None and not isinstance(v, str):
                 raise ReportError(f"{w}.{key}: must be text, got {short(v)}", code=2)
@@ -278,6 +306,10 @@ def parse_claims(data: Any, where: str = "report.claims") -> tuple[Claim, ...]:
         if not _is_number(margin):
             raise ReportError(f"{w}.margin: must be a number, got {short(margin)}", code=2)
         values["margin"] = float(margin)
+        early = values.get("early")
+        if early is not None and not _is_number(early):
+            raise ReportError(f"{w}.early: must be a number, got {short(early)}", code=2)
+        values["early"] = None if early is None else float(early)
         values["metric"] = values.get("metric") or ""
         values["per_task"] = values.get("per_task") or ""
         try:
