@@ -12,7 +12,9 @@
 #   make lock  refresh the lock after a change of pyproject.toml's dependencies or of
 #              requirements/pins.txt; what is already locked stays (UPGRADE=--upgrade moves all)
 
-PYTHON ?= python3
+# the lock is made for CPython 3.11 (torch 2.13.0+cpu's wheel, the golden files' numpy): a
+# python3.11 on PATH is taken first; another Python stops here, before anything is installed
+PYTHON ?= $(or $(shell command -v python3.11 2>/dev/null),python3)
 VENV ?= .venv
 LOCK := requirements/lock.txt
 PIP_INDEX ?=
@@ -25,9 +27,23 @@ PYTEST_ARGS ?= -m "not slow"
 
 .PHONY: run test install lint clean lock
 
+ifeq ($(wildcard $(PY)),)
+ifneq ($(filter-out clean,$(or $(MAKECMDGOALS),install)),)
+PYTHON_VERSION := $(shell $(PYTHON) -c 'import sys; print("%d.%d" % sys.version_info[:2])' 2>/dev/null)
+ifneq ($(PYTHON_VERSION),3.11)
+$(error robench installs from a lock made for Python 3.11, and $(PYTHON) is $(if $(PYTHON_VERSION),Python $(PYTHON_VERSION),not found): install Python 3.11 and run `make $(or $(MAKECMDGOALS),install) PYTHON=python3.11`)
+endif
+endif
+endif
+
 $(STAMP): pyproject.toml $(LOCK) examples/robench-worst-half/pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --require-hashes --no-deps $(PIP_INDEX) -r $(LOCK)
+	$(PY) -m pip install --quiet --require-hashes --no-deps $(PIP_INDEX) -r $(LOCK) || { \
+	  echo "make: the lock did not install (above). Where the CPU build of torch" \
+	    "(torch==2.13.0+cpu) is not on this machine, take it from PyTorch's index:" \
+	    "make $(or $(MAKECMDGOALS),install)" \
+	    "PIP_INDEX=\"--extra-index-url https://download.pytorch.org/whl/cpu\" (README)" >&2; \
+	  exit 1; }
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e examples/robench-worst-half
 	$(PY) -m robench.environment

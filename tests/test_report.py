@@ -297,8 +297,14 @@ def test_empty_store_and_only_failed_are_explained(tmp_path):
     with pytest.raises(ReportError, match=r"no finished trial.*1 failed.*error\.txt"):
         build_report(only_failed)
     result = CliRunner().invoke(app, ["report", "--results", str(only_failed)])
-    assert result.exit_code == 1 and "no finished trial" in result.output
+    assert result.exit_code == 2 and "no finished trial" in result.output  # as every refusal
     assert "Traceback" not in result.output
+    empty = CliRunner().invoke(app, ["report", "--results", str(tmp_path / "empty")])
+    assert empty.exit_code == 2 and "holds no trials" in empty.output
+    running = make_store(tmp_path / "r", {("dr-g", None, 2): None})  # planned, not yet run
+    with pytest.raises(ReportError, match="no finished trial") as err:
+        build_report(running)
+    assert "error.txt" not in str(err.value) and "1 missing" in str(err.value)
 
 
 def test_cli_report_formats(store, tmp_path):

@@ -330,6 +330,13 @@ def test_a_file_that_is_not_a_policy_is_one_line(tmp_path):
     (tmp_path / "junk.npz").write_bytes(b"not a zip at all")
     result = CliRunner().invoke(app, ["export", str(tmp_path / "junk.npz"), "--sb3", "x.zip"])
     assert result.exit_code == 2 and "not a robench policy file" in result.output
+    assert "allow_pickle" not in result.output and "not an .npz archive" in result.output
+    import numpy as np
+
+    pickled = tmp_path / "pickled.npy"  # what numpy answers with its allow_pickle advice
+    np.save(pickled, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    result = CliRunner().invoke(app, ["export", str(pickled), "--sb3", "x.zip"])
+    assert result.exit_code == 2 and "allow_pickle" not in result.output, result.output
 
 
 def test_source_hash_covers_what_computes_results_only():

@@ -51,7 +51,7 @@ MALFORMED = [
     (GOOD.replace("k: [0, 1]", "k: [one]"), "methods.db-uor.k", "must be a number"),
     (GOOD.replace("seeds: [2, 4]", "seeds: 2...12"), "seeds", "range like '2..12:2'"),
     (GOOD.replace("seeds: [2, 4]", "seeds: 12..2"), "seeds", "is empty"),
-    (GOOD.replace("seeds: [2, 4]", "seeds: [2, 2]"), "seeds", "repeat"),
+    (GOOD.replace("seeds: [2, 4]", "seeds: [2, 2]"), "seeds", "more than once"),
     (
         GOOD.replace("{env_steps: 1000}", "{env_steps: -5}"),
         "budget.env_steps",
@@ -548,6 +548,18 @@ EXACT = [
     (
         GOOD.replace("seeds: [2, 4]", "seeds: [1.0e300]"),
         ": seeds: must be a list of ints or a range like '2..12:2', got 1e+300 at seeds[0]",
+    ),
+    (
+        GOOD.replace("seeds: [2, 4]", "seeds: [2, 2]"),
+        ": seeds: seed 2 listed more than once, got [2, 2]: list each seed once",
+    ),
+    (
+        GOOD.replace("seeds: [2, 4]", "seeds: [2, 4, 2, 4]"),
+        ": seeds: seeds 2, 4 listed more than once, got [2, 4, 2, 4]: list each seed once",
+    ),
+    (
+        GOOD.replace("seeds: [2, 4]", "seeds: []"),
+        ": seeds: the list is empty, got []: give at least one seed, e.g. [2, 4, 6]",
     ),
     (
         GOOD.replace("{env_steps: 1000}", "{env_steps: 1.5}"),

@@ -124,8 +124,11 @@ def test_an_existing_store_turns_into_event_files(tmp_path):
     assert [s for s, _ in scalars["train/mean_return"]] == curve["env_steps"].tolist()
     again = CliRunner().invoke(app, ["tensorboard", str(root), "--out", str(tmp_path / "mini")])
     assert again.exit_code == 0 and "wrote 90 trials of mini" in again.output
-    # written twice, stored once per step
+    # written twice, stored once per step, in one event file per run (TensorBoard warns of
+    # out-of-order steps when a run has two)
     assert [s for s, _ in _scalars(runs[name])["train/mean_return"]] == curve["env_steps"].tolist()
+    files = {run: list(run.glob("events.out.tfevents.*")) for run in runs.values()}
+    assert all(len(f) == 1 for f in files.values()), {r.name: len(f) for r, f in files.items()}
 
 
 def test_held_out_points_reach_the_driver_as_training_measures_them():

@@ -413,7 +413,14 @@ def run_command(
     note = environment_note(s, results)
     if note:
         err_console.print(f"[yellow]warning:[/] {note}", highlight=False, soft_wrap=True)
-    if dry_run:
+    if dry_run:  # what the real run would refuse, it refuses here too, with its exit code
+        from robench.study.runner import check_manifest
+        from robench.study.store import TrialStore
+
+        try:
+            check_manifest(s, TrialStore(results, s.name), replace)
+        except StoreError as exc:
+            fail(str(exc))
         _print_trials(selected, results)
         return
     if workers is not None and workers < 1:

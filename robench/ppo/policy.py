@@ -137,7 +137,12 @@ class Policy:
         anything is allocated from it, so a damaged or tampered file is one ``ValueError``."""
         try:
             z = np.load(path, allow_pickle=False)
-        except (ValueError, OSError, EOFError) as exc:
+        except (ValueError, EOFError):  # numpy's own words would offer allow_pickle=True
+            raise ValueError(
+                f"{path} is not a robench policy file ({FORMAT}): not an .npz archive; a policy "
+                "is the policy.npz of a trial folder or of `robench train --out`"
+            ) from None
+        except OSError as exc:
             raise ValueError(f"{path} is not a robench policy file ({FORMAT}): {exc}") from None
         if not hasattr(z, "files"):
             raise ValueError(f"{path} is not a robench policy file ({FORMAT}): not an .npz")

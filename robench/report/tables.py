@@ -253,10 +253,13 @@ def trial_scores(
     if done.empty:
         counts = planned["status"].value_counts().to_dict()
         summary = ", ".join(f"{v} {k}" for k, v in counts.items())
-        raise ReportError(
-            f"{root / suite}: no finished trial to report ({summary}); see each failed trial's "
-            "error.txt, or rerun the suite to resume"
+        failed = counts.get("failed", 0)
+        advice = (
+            "see each failed trial's error.txt, or rerun the suite to resume"
+            if failed
+            else "wait for the run to finish a trial, or rerun the suite to resume"
         )
+        raise ReportError(f"{root / suite}: no finished trial to report ({summary}); {advice}")
     specs = metric_specs(ks)
     rows = []
     for r in done.itertuples():

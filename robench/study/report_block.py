@@ -46,10 +46,10 @@ RefValue = str | float
 class ReportError(ValueError):
     """A report that cannot be made: a store with nothing to report, or report settings (a
     ``report:`` block, ``--ref``) that are malformed; the message explains. ``code`` is the
-    exit code the CLI gives it: 2 for a question the user must answer (which suite, a
-    malformed setting), 1 for a store with nothing to report."""
+    exit code the CLI gives it: 2, as for every refusal of the CLI (a store with nothing to
+    report, which suite, a malformed setting)."""
 
-    def __init__(self, message: str, code: int = 1) -> None:
+    def __init__(self, message: str, code: int = 2) -> None:
         super().__init__(message)
         self.code = code
 

@@ -70,9 +70,16 @@ def parse_seeds(value: Any) -> list[int]:
                     "must be a list of ints or a range like '2..12:2', "
                     f"got {short(s)} at seeds[{i}]{hint}"
                 )
-        if len(set(value)) != len(value):
-            raise ValueError(f"seeds repeat: {short(value)}")
+        repeated = sorted({s for s in value if value.count(s) > 1})
+        if repeated:
+            listed = ", ".join(str(s) for s in repeated)
+            raise ValueError(
+                f"{'seed' if len(repeated) == 1 else 'seeds'} {listed} listed more than once, "
+                f"got {short(value)}: list each seed once"
+            )
         seeds = list(value)
+    elif isinstance(value, list):
+        raise ValueError("the list is empty, got []: give at least one seed, e.g. [2, 4, 6]")
     else:
         raise ValueError(f"must be a list of ints or a range like '2..12:2', got {short(value)}")
     if len(seeds) > MAX_SEEDS:

@@ -182,7 +182,7 @@ def test_summary_markdown(test_sets: dict[str, dict[str, float]]) -> str:
 def export_store(suite_dir: str | Path, logdir: str | Path) -> int:
     """Write the event files of every finished trial of one suite's store (its curves, held-out
     curves and test metrics) into ``logdir``; returns how many trials were written. A trial
-    written before is replaced, not doubled (``purge_step``)."""
+    written before is replaced, not doubled: its run's earlier event files are removed first."""
     import pandas as pd
 
     from robench.record import TrialRecord
@@ -206,6 +206,11 @@ def export_store(suite_dir: str | Path, logdir: str | Path) -> int:
     }
     sink = TensorBoardSink(logdir, specs)
     for tid, (folder, _) in records.items():
+        # the whole run is written again: its earlier event files go, so that TensorBoard
+        # sees one file a run (a purge step alone leaves the old file beside the new one)
+        run = Path(logdir) / run_name(specs[tid], tid)
+        for old in run.glob("events.out.tfevents.*") if run.is_dir() else ():
+            old.unlink()
         curve = pd.read_csv(folder / CURVE)
         for row in curve.to_dict("records"):
             sink.trial_progress(tid, row)
