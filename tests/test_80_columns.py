@@ -85,6 +85,43 @@ def test_train_progress_in_a_pipe_is_plain_lines():
     lines = out.getvalue().splitlines()
     assert lines[0] == "training db-uor on hopper, seed 2: 20,000 env steps"
     # a line per tenth of the budget (the iterations past it say how far it went)
-    assert lines[1] == "  2,000/20k env steps  it 0  return -1234.5  E21 -1300.2"
+    assert lines[1] == "  2k/20k env steps  it 0  return -1234.5  E21 -1300.2"
     assert len(lines) == 1 + 10 + 1 and lines[-1] == "  evaluating on the test sets and the grid"
     assert "━" not in out.getvalue()
+
+
+def test_extra_ks_read_as_the_paper_ks_and_the_references_never_break_a_name():
+    """`report --k 2,5` at 80 columns: the references table splits into a continuation
+    instead of breaking "HalfCheetah" into "HalfCheeta / h", and E_2 and E_5 are headed as
+    E_0 and E_1 are (not "E2:")."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent / "results" / "reference"
+    result = at_80("report", "--results", str(root), "--suite", "mini", "--k", "2,5")
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    refs = [i for i, ln in enumerate(lines) if ln.startswith("References per task")]
+    assert len(refs) == 2 and lines[refs[1]].endswith("(continued)")
+    assert any(ln.startswith("HalfCheetah ") for ln in lines[refs[0] :])
+    assert not any(ln.strip() in ("h", "ndulum") for ln in lines)
+    assert any(ln.startswith("E_2: expected worst of 3 environments") for ln in lines)
+    assert any(ln.startswith("Across tasks: E_5 (UOR") for ln in lines)
+    assert not any(
+        ln.startswith(("E2:", "E5:", "Across tasks: E2", "Across tasks: E5")) for ln in lines
+    )
+
+
+def test_check_fits_its_iterations_in_one_table_at_80_columns():
+    from pathlib import Path
+
+    suites = Path(__file__).resolve().parent.parent / "suites"
+    for name in ("smoke", "reduced", "budget-8x"):
+        result = CliRunner().invoke(
+            app, ["check", str(suites / f"{name}.yaml")], env={"COLUMNS": "80"}
+        )
+        assert result.exit_code == 0, result.output
+        assert "(continued)" not in result.stdout, name
+        assert max(len(line) for line in result.stdout.splitlines()) <= 80, name
+    # the budget and what a trial takes, in one cell where they differ
+    smoke = CliRunner().invoke(app, ["check", str(suites / "smoke.yaml")], env={"COLUMNS": "80"})
+    assert any(ln.rstrip().endswith("12k (16k)") for ln in smoke.output.splitlines())

@@ -34,7 +34,7 @@ def test_check_prints_what_a_trial_takes(tmp_path):
     assert result.exit_code == 0, result.output
     (header,) = [ln for ln in result.output.splitlines() if ln.split()[:2] == ["task", "method"]]
     (row,) = [ln for ln in result.output.splitlines() if ln.split()[:2] == ["hopper", "dr-g"]]
-    assert header.split()[-2:] == ["budget", "takes"] and row.split()[-2:] == ["12k", "16k"]
+    assert header.split()[-1] == "budget" and row.split()[-2:] == ["12k", "(16k)"]
     assert "a budget is passed by up to one iteration" in " ".join(result.output.split())
 
 

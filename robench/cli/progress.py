@@ -51,7 +51,7 @@ class TrainProgress:
             )
 
     def _done(self, used: float, amount: float) -> str:
-        return f"{_amount(used)}/{_amount(amount)} {self.unit}"
+        return f"{_amount(used, amount)}/{_amount(amount)} {self.unit}"
 
     def __enter__(self) -> TrainProgress:
         self.console.print(
@@ -158,13 +158,21 @@ class SuiteProgress:
         self.progress.advance(self.overall)
 
 
-def _amount(value: float) -> str:
-    """``1.88M`` for env steps and episodes past a million, whole numbers otherwise."""
-    if value >= 1e6:
-        return f"{value / 1e6:.2f}".rstrip("0").rstrip(".") + "M"
-    if value >= 1e4:
-        return f"{value / 1e3:.0f}k"
+def _amount(value: float, scale: float | None = None) -> str:
+    """``1.88M`` for env steps and episodes past a million, ``20k`` past ten thousand, whole
+    numbers below. With ``scale`` (the budget it counts towards), in the budget's unit, so
+    that a progress reads ``3.7k/20k`` and ``0.42M/8M``, never ``3,685/20k``."""
+    scale = value if scale is None else scale
+    if scale >= 1e6:
+        return _trimmed(f"{value / 1e6:.2f}") + "M"
+    if scale >= 1e4:
+        return _trimmed(f"{value / 1e3:.{1 if value < 1e4 else 0}f}") + "k"
     return f"{value:,.0f}"
+
+
+def _trimmed(number: str) -> str:
+    """``0.40`` → ``0.4``, ``2.00`` → ``2``, ``10`` stays ``10``."""
+    return number.rstrip("0").rstrip(".") if "." in number else number
 
 
 def _clock(seconds: float) -> str:
@@ -216,7 +224,7 @@ class LogProgress:
         used, amount = row["budget_used"], row["budget_amount"]
         unit = row["budget_unit"].replace("_", " ")
         t0, used0 = self.seen[trial_id]
-        text = f"{self.labels.get(trial_id, trial_id)}  {_amount(used)} / "
+        text = f"{self.labels.get(trial_id, trial_id)}  {_amount(used, amount)} / "
         text += f"{_amount(amount)} {unit}"
         if now > t0 and used > used0:
             rate = (used - used0) / (now - t0)

@@ -147,9 +147,10 @@ def check_command(
     console.print(
         "ep/it, steps/it: one iteration with every episode at the step limit; updates: PPO "
         "updates in the budget (≥: more while a robot that can fall has short episodes); "
-        "grad/it: gradient steps per update; budget: env steps (it: iterations, ep: episodes); "
-        "takes: env steps of a trial with every episode at the step limit, in whole iterations "
-        "(the last runs whole: a budget is passed by up to one iteration)"
+        "grad/it: gradient steps per update; budget: env steps (it: iterations, ep: episodes), "
+        "and in brackets, where it differs, what a trial takes: its env steps with every episode "
+        "at the step limit, in whole iterations (the last runs whole: a budget is passed by up "
+        "to one iteration)"
     )
     tasks_of: dict[tuple[str, str], list[str]] = {}
     for r in rows:
@@ -274,13 +275,22 @@ def _compact(n: int) -> str:
     return str(n)
 
 
+def _budget_cell(budget: str, takes: str) -> str:
+    """``8M`` when a trial takes its budget, else ``12k (16k)`` or ``1k it (5M)``."""
+    return budget if budget == takes else f"{budget} ({takes})"
+
+
 def _print_iterations(rows) -> None:
     """What one iteration of each method and task is, fitted to the console's width."""
     from rich import box
 
     from robench.report.formats import print_fitted
 
-    header = ["task", "method", "k", "ep/it", "steps/it", "updates", "grad/it", "budget", "takes"]
+    # the budget and what a trial takes share a column (apart, "takes" alone made a
+    # continuation table at 80 columns): "8M" when they agree, "12k (16k)" when not
+    # and the ks stand beside their method: as columns of their own, the table was wider than
+    # 80 columns with the longest task names
+    header = ["task", "method (k)", "ep/it", "steps/it", "updates", "grad/it", "budget"]
     units = {"env_steps": "", "iterations": " it", "episodes": " ep"}
     body = []
     for r in rows:
@@ -289,26 +299,27 @@ def _print_iterations(rows) -> None:
         body.append(
             [
                 r.task,
-                r.method,
-                ",".join(f"{k:g}" for k in r.ks),
+                " ".join([r.method, ",".join(f"{k:g}" for k in r.ks)]).strip(),
                 f"{r.episodes_per_iteration:,}",
                 _compact(r.env_steps_per_iteration),
                 ("≥" if r.at_least else "") + f"{r.iterations:,}",
                 f"{r.gradient_steps_per_iteration:,}",
-                f"{_compact(int(amount.replace(',', '')))}{unit}",
-                _compact(r.trial_env_steps),
+                _budget_cell(f"{_compact(int(amount.replace(',', '')))}{unit}",
+                             _compact(r.trial_env_steps)),
             ]
-        )
+        )  # fmt: skip
     print_fitted(
         console,
         header,
         body,
         "one iteration and the updates in the budget",
         keys=2,
-        justify=["left"] * 3 + ["right"] * 6,
+        justify=["left"] * 2 + ["right"] * 5,
         box=box.SIMPLE_HEAD,
         pad_edge=False,
         padding=(0, 1),
+        collapse_padding=True,
+        show_edge=False,
     )
 
 

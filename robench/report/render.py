@@ -107,11 +107,21 @@ def provenance_text(report: Report) -> str | None:
     return text + "."
 
 
+def metric_name(metric: str) -> str:
+    """How a metric reads in a heading, the same for every k: ``E_0``, ``E_5``, ``E_2.5``,
+    ``worst 10%``."""
+    if metric == "worst10":
+        return "worst 10%"
+    return f"E_{metric[1:]}" if metric.startswith("E") else metric
+
+
 def _title(metric: str, uor: bool = True) -> str:
     """A metric table's title; ``uor=False``: without the k of UOR methods (there are none)."""
     worst_of = float(metric[1:]) + 1 if metric not in METRIC_TITLES else 0
     title = METRIC_TITLES.get(
-        metric, f"{metric}: expected worst of {worst_of:g} environments (UOR at the closest k)"
+        metric,
+        f"{metric_name(metric)}: expected worst of {worst_of:g} environments (UOR at the "
+        "closest k)",
     )
     return title if uor else without_uor(title)
 
@@ -286,20 +296,19 @@ def _render_rich_aggregate(report: Report, console) -> None:
     console.print(f"[bold]Across tasks[/] ({escape(report.test_sets[0])})")
     console.print(escape(aggregate_explanation(report)), highlight=False)
     header, body = _reference_rows(report)
-    table = Table(
-        title="References per task (score mapped to 0 → score mapped to 1)",
-        title_justify="left",
+    console.print()
+    # fitted: split into tables of as many metrics as fit, a task's name never broken
+    print_fitted(
+        console,
+        header,
+        body,
+        "References per task (score mapped to 0 → score mapped to 1)",
+        justify=["left"] + ["right"] * (len(header) - 1),
         box=box.SIMPLE_HEAD,
         show_edge=False,
         pad_edge=False,
         collapse_padding=True,
     )
-    for i, h in enumerate(header):
-        table.add_column(h, justify="left" if i == 0 else "right", overflow="fold")
-    for row in body:
-        table.add_row(*row)
-    console.print()
-    console.print(table)
     for metric in _aggregate_metrics(report):
         header, body = _aggregate_rows(report, metric)
         table = Table(
@@ -334,7 +343,7 @@ def _aggregate_metrics(report: Report) -> list[str]:
 
 
 def _aggregate_title(report: Report, metric: str) -> str:
-    name = AGGREGATE_TITLES.get(metric, f"{metric} (UOR at the closest k)")
+    name = AGGREGATE_TITLES.get(metric, f"{metric_name(metric)} (UOR at the closest k)")
     name = name if report.has_uor else without_uor(name)
     a = report.aggregate[report.aggregate.metric == metric]
     tasks = int(a["n_tasks"].max())
