@@ -357,6 +357,9 @@ class RayExecutor:
             import ray
         except ImportError:
             raise RuntimeError("the ray executor needs Ray: pip install 'robench[ray]'") from None
+        from robench.study.ray_connect import check_ray_version
+
+        check_ray_version(getattr(ray, "__version__", ""))
         self.ray = ray
         self.address = address
         self.workers = workers
@@ -375,12 +378,25 @@ class RayExecutor:
             RayConnectError: The cluster refused this driver (its line says what to set) or
                 could not be reached.
         """
-        from robench.study.ray_connect import join_cluster, start_local
+        from robench.study.ray_connect import (
+            RayConnectError,
+            join_cluster,
+            node_differences,
+            start_local,
+        )
 
         if self.ray.is_initialized():
             return []
         if self.address:
             notes = join_cluster(self.ray, self.address)
+            differ = node_differences(self.ray)
+            if differ:  # its trials would compute other numbers than the others'
+                self.ray.shutdown()
+                raise RayConnectError(
+                    "; ".join(differ) + ": every node must run the driver's locked versions on "
+                    "its numeric platform, or its trials compute other numbers; install the lock "
+                    "on it (docs/cluster.md, step 1)"
+                )
         else:
             notes = start_local(self.ray, self.workers or os.cpu_count() or 1)
         self._connected_here = True

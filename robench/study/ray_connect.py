@@ -11,6 +11,14 @@
   the Ray robench installs), the token from ``RAY_AUTH_TOKEN``, the file ``RAY_AUTH_TOKEN_PATH``
   names, or ``~/.ray/auth_token``, in that order. A refusal becomes one line that says which of
   them to set; a cluster that lets this driver in without a token earns a warning.
+- **Ray's floor** is 2.52, the first release with the token authentication all of this rests
+  on (:func:`check_ray_version`); an older Ray is refused in one line before anything starts.
+- **Every node computes as the driver does** (:func:`node_differences`): before a trial runs,
+  each node of a cluster reports its simulator, numpy and Gymnasium versions and its numeric
+  platform, and a node that differs from the driver is named, since its trials would compute
+  other numbers than the rest.
+- **A busy machine**: a local instance whose start times out (Ray's "timed out during
+  startup" on a loaded laptop) is started once more before the run gives up, and says so.
 """
 
 from __future__ import annotations
@@ -25,9 +33,12 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "RAY_FLOOR",
     "SECURITY_DOC",
     "RayConnectError",
+    "check_ray_version",
     "join_cluster",
+    "node_differences",
     "refusal",
     "start_local",
     "token_source",
@@ -41,6 +52,68 @@ _HEAD_TOKEN = "`ray get-auth-token` on the head prints it"
 class RayConnectError(RuntimeError):
     """Ray refused this driver or could not be reached; the message is one line saying what to
     do."""
+
+
+RAY_FLOOR = (2, 52)
+"""The first Ray with token authentication (``RAY_AUTH_MODE``, ``ray get-auth-token``): an
+older one ignores the variable and would start or join an open cluster."""
+
+
+def check_ray_version(version: str) -> None:
+    """Refuse a Ray older than :data:`RAY_FLOOR` in one line."""
+    try:
+        have = tuple(int(x) for x in version.split(".")[:2])
+    except ValueError:
+        return  # a development build: its own business
+    if have < RAY_FLOOR:
+        floor = ".".join(map(str, RAY_FLOOR))
+        raise RayConnectError(
+            f"Ray {version} is older than {floor}, the first with the token authentication "
+            f"robench relies on ({SECURITY_DOC}): install the lock (pip install --require-hashes "
+            "--no-deps -r requirements/lock.txt, Ray 2.61) or pip install 'ray>=2.52'"
+        )
+
+
+def _node_report() -> dict[str, Any]:  # pragma: no cover - runs in a Ray worker
+    import socket
+
+    from robench import environment
+
+    return {"host": socket.gethostname(), **environment.here()}
+
+
+def node_differences(ray: Any, driver: Mapping[str, Any] | None = None) -> list[str]:
+    """One phrase per alive node whose simulator, numpy or Gymnasium version or numeric platform
+    differs from the driver's (``driver``: :func:`robench.environment.here` by default), each
+    found by a task pinned to that node; empty when all agree."""
+    from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+    from robench import environment
+
+    driver = environment.here() if driver is None else driver
+    probe = ray.remote(num_cpus=0)(_node_report)
+    nodes = [n for n in ray.nodes() if n.get("Alive")]
+    refs = [
+        probe.options(
+            scheduling_strategy=NodeAffinitySchedulingStrategy(node_id=n["NodeID"], soft=False)
+        ).remote()
+        for n in nodes
+    ]
+    out = []
+    for node, report in zip(nodes, ray.get(refs)):
+        diff = environment.differences(dict(report), driver)
+        if diff:
+            what = ", ".join(
+                f"numeric platform {was}" if name == environment.PLATFORM else f"{name} {was}"
+                for name, (was, _) in diff.items()
+            )
+            mine = ", ".join(
+                f"{now}" if name == environment.PLATFORM else f"{name} {now}"
+                for name, (_, now) in diff.items()
+            )
+            where = node.get("NodeManagerAddress", "?")
+            out.append(f"node {where} ({report.get('host')}) runs {what} (the driver: {mine})")
+    return out
 
 
 def start_local(ray: Any, num_cpus: int) -> list[str]:
@@ -63,13 +136,7 @@ def start_local(ray: Any, num_cpus: int) -> list[str]:
     cluster_mode = ray_constants.ENABLE_RAY_CLUSTER
     ray_constants.ENABLE_RAY_CLUSTER = False  # keeps 127.0.0.1 as the node's address (above)
     try:
-        ray.init(
-            address="local",  # a new instance, even if a cluster runs on this machine
-            num_cpus=num_cpus,
-            log_to_driver=False,
-            include_dashboard=False,
-            _node_ip_address="127.0.0.1",
-        )
+        _init_local(ray, num_cpus)
     except AuthenticationError as exc:
         raise RayConnectError(
             f"Ray could not set up the local instance's token: {_first_line(exc.message)}; "
@@ -78,6 +145,36 @@ def start_local(ray: Any, num_cpus: int) -> list[str]:
     finally:
         ray_constants.ENABLE_RAY_CLUSTER = cluster_mode
     return []
+
+
+def _init_local(ray: Any, num_cpus: int, tries: int = 2) -> None:
+    """``ray.init`` of the local instance, tried once more when Ray's start timed out (a busy
+    machine); the second timeout is one line that says so."""
+    for attempt in range(1, tries + 1):
+        try:
+            ray.init(
+                address="local",  # a new instance, even if a cluster runs on this machine
+                num_cpus=num_cpus,
+                log_to_driver=False,
+                include_dashboard=False,
+                _node_ip_address="127.0.0.1",
+            )
+            return
+        except Exception as exc:
+            if "timed out" not in str(exc).lower():
+                raise
+            with contextlib.suppress(Exception):
+                ray.shutdown()
+            if attempt == tries:
+                said = _first_line(str(exc))
+                raise RayConnectError(
+                    f"Ray's local instance timed out starting, {tries} times ({said}): the "
+                    "machine is too busy to start it now; retry when it is quieter, or run with "
+                    "the local executor (--executor local)"
+                ) from None
+            logging.getLogger(__name__).warning(
+                "Ray's local instance timed out starting (a busy machine?): starting it once more"
+            )
 
 
 def join_cluster(ray: Any, address: str) -> list[str]:
