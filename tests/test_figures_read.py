@@ -1,6 +1,9 @@
 """The figures show every point (issue 37, point 2): x limits with room beyond the extreme
 values, P = 0 and P = 1 off the frame, no interval promised where none can be drawn, env-step
-ticks that do not run together, and one legend entry for the ESS rule."""
+ticks that do not run together, and one legend entry for the ESS rule. And what a look at the
+page at 1280 and 420 px found: legends that covered data or read at 6 px, a hidden marker, a
+dashed legend line too thin to see, a tick that read as an error bar, a title promising a band
+over one seed, no y label on the weights, and a colour bar off a phone's screen."""
 
 from __future__ import annotations
 
@@ -26,11 +29,12 @@ def drawn(monkeypatch):
                 "supxlabel": self._supxlabel.get_text() if self._supxlabel else "",
                 "legend": [
                     t.get_text()
-                    for ax in self.axes
-                    if ax.get_legend()
-                    for t in ax.get_legend().texts
+                    for legend in [ax.get_legend() for ax in self.axes] + list(self.legends)
+                    if legend
+                    for t in legend.texts
                 ],
                 "ticklabels": [[t.get_text() for t in ax.get_xticklabels()] for ax in self.axes],
+                "figure": self,
             }
         )
         return save(self, *args, **kwargs)
@@ -136,3 +140,89 @@ def test_the_html_caption_says_why_there_is_no_ci(tmp_path):
     caption = _caption("aggregate-E0.png", report)
     assert "without CIs (a task with a single run adds no spread)" in caption
     assert "with 95% CIs" not in caption
+
+
+def _ess_report(tmp_path):
+    import dataclasses
+
+    from robench.report import build_report
+    from tests.test_report import TRIALS, make_store
+
+    report = build_report(make_store(tmp_path / "r", TRIALS), aggregate=False)
+    diagnostics = pd.DataFrame(
+        {
+            "task": ["hopper"] * 6,
+            "method": ["db-uor"] * 3 + ["df-uor"] * 3,
+            "train_k": [0.0, 1.0, 21.0] * 2,
+            "ess_last": 0.5,  # both methods at the same points
+            "episodes": 16,
+        }
+    )
+    return dataclasses.replace(report, diagnostics=diagnostics)
+
+
+def test_the_ess_figure_keeps_its_legend_off_the_data_and_every_marker_visible(tmp_path, drawn):
+    assert plots.plot_ess_by_k(_ess_report(tmp_path), tmp_path / "ess.png")
+    (seen,) = drawn
+    fig = seen["figure"]
+    (ax,) = fig.axes
+    assert ax.get_legend() is None and len(fig.legends) == 1  # below the axes, not on them
+    markers = [line for line in ax.get_lines() if line.get_linestyle() == "None"]
+    assert len(markers) == 2
+    assert all(line.get_markerfacecolor() == "none" for line in markers)  # hollow
+    assert markers[0].get_markersize() != markers[1].get_markersize()  # one inside the other
+    dashed = [line for line in ax.get_lines() if line.get_linestyle() == "--"]
+    assert dashed and min(line.get_linewidth() for line in dashed) >= 1.2
+
+
+def test_p_of_improvement_marks_its_points_with_dots_not_ticks(tmp_path, drawn):
+    from matplotlib.collections import LineCollection
+
+    plots.plot_probability_of_improvement(table(1), tmp_path / "p.png", reference="dr-g")
+    (seen,) = drawn
+    (ax,) = seen["figure"].axes
+    ticks = [c for c in ax.collections if isinstance(c, LineCollection)]
+    assert not ticks, "a vertical tick through a point reads as an error bar"
+
+
+def test_training_curves_read_at_page_size_and_say_when_there_is_one_seed(tmp_path, drawn):
+    from robench.report import build_report
+    from tests.test_report import make_store
+
+    one_seed = {("dr-g", None, 2): [1.0, 2.0, 3.0, 4.0], ("db-uor", 1.0, 2): [2.0, 3.0, 4.0, 5.0]}
+    report = build_report(make_store(tmp_path / "r", one_seed), aggregate=False)
+    plots.plot_training_curves(report, "hopper", tmp_path / "curves.png")
+    (seen,) = drawn
+    fig = seen["figure"]
+    assert fig._suptitle.get_text().endswith("(one seed, no band)")
+    sizes = [t.get_fontsize() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().texts]
+    assert sizes and min(sizes) >= 10
+
+
+def test_the_weights_figure_has_a_y_label_and_room_for_its_legend(tmp_path, drawn):
+    from robench.report import build_report
+    from tests.test_report import TRIALS, make_store
+
+    report = build_report(make_store(tmp_path / "r", TRIALS), aggregate=False)
+    if not plots.plot_weight_diagnostics(report, "hopper", tmp_path / "w.png"):
+        pytest.skip("the crafted store's curves carry no weight diagnostics")
+    (seen,) = drawn
+    axes = [ax for ax in seen["figure"].axes if ax.axison]
+    assert axes[0].get_ylabel()
+    for ax in axes:
+        assert ax.get_ylim()[1] > 1.2  # the ks' legend sits above the lines' range [0, 1]
+
+
+def test_the_heat_map_colour_bar_lies_below_the_panels(tmp_path, drawn):
+    from robench.report import build_report
+    from tests.test_report import TRIALS, make_store
+
+    report = build_report(make_store(tmp_path / "r", TRIALS), aggregate=False)
+    if not plots.plot_heatmaps(report, "hopper", tmp_path / "h.png"):
+        pytest.skip("the crafted store has no grid")
+    (seen,) = drawn
+    fig = seen["figure"]
+    fig.canvas.draw()
+    panels = [ax for ax in fig.axes if ax.get_label() != "<colorbar>" and ax.axison]
+    (bar,) = [ax for ax in fig.axes if ax.get_label() == "<colorbar>"]
+    assert bar.get_position().y1 < min(ax.get_position().y0 for ax in panels)

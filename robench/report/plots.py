@@ -101,7 +101,12 @@ def plot_heatmaps(report: Report, task: str, out: str | Path) -> dict:
         ax.set_ylabel(p1.label)
     for ax in list(axes.flat)[len(values) :]:
         ax.axis("off")
-    fig.colorbar(image, ax=axes.ravel().tolist(), label="E_1 of test return")
+    # below the panels, across their width: on a phone the figure scrolls sideways, and a bar
+    # at the right edge was off-screen
+    fig.colorbar(
+        image, ax=axes.ravel().tolist(), label="E_1 of test return", location="bottom",
+        shrink=0.6, aspect=40,
+    )  # fmt: skip
     fig.suptitle(f"{task_label(task)}: E_1 over sub-ranges (brighter is better)")
     fig.savefig(out)
     plt.close(fig)
@@ -208,6 +213,7 @@ def plot_training_curves(report: Report, task: str, out: str | Path) -> dict:
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=DPI)
     drawn: dict = {}
+    seeds = 0
     for ax, (col, panel_k, title) in zip(axes, CURVE_PANELS):
         for method in report.methods:
             k = nearest_k(report, method, task, panel_k)
@@ -217,6 +223,7 @@ def plot_training_curves(report: Report, task: str, out: str | Path) -> dict:
             if grid is None:
                 continue
             mean, std = ys.mean(0), ys.std(0)
+            seeds = max(seeds, len(ys))
             label = method_label(method) + ("" if k is None else f" (k={k:g})")
             color = f"C{report.methods.index(method) % 10}"  # one colour per method throughout
             ax.plot(grid, mean, label=label, color=color)
@@ -226,14 +233,17 @@ def plot_training_curves(report: Report, task: str, out: str | Path) -> dict:
         ax.set_xlabel("env steps sampled")
         steps_axis(ax)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)  # per panel: a UOR method's k differs from panel to panel
+            # per panel: a UOR method's k differs from panel to panel; 10 pt, since the page
+            # shows this 15-inch figure at a third of its size (8 pt read as 6 px)
+            ax.legend(fontsize=10)
+    band = "mean ± std over seeds" if seeds > 1 else "one seed, no band"
     return save_panels(
         fig,
         axes,
         drawn,
         out,
         ylabel="return (training episodes)",
-        title=f"{task_label(task)}: training curves (mean ± std over seeds)",
+        title=f"{task_label(task)}: training curves ({band})",
     )
 
 
@@ -312,12 +322,17 @@ def plot_weight_diagnostics(report: Report, task: str, out: str | Path) -> dict:
                 ax.plot(grid, mean, color=f"C{i}", ls=_DIAGNOSTIC_STYLES[col])
             if k is not None:
                 ax.plot([], [], color=f"C{i}", label=f"k={k:g}")
-        ax.set_ylim(0, 1.05)
+        # headroom above 1 for the legend of the ks, which covered the lines at the top
+        ax.set_ylim(0, 1.32)
+        ax.set_yticks([0, 0.25, 0.5, 0.75, 1])
         ax.set_title(method_label(method))
         ax.set_xlabel("env steps sampled")
         steps_axis(ax)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)
+            n_ks = len(ax.get_legend_handles_labels()[0])
+            ax.legend(fontsize=8, loc="upper center", ncols=n_ks, frameon=False)
+    for row in axes:
+        row[0].set_ylabel("fraction or share (0 to 1)")
     for ax in list(axes.flat)[len(values) :]:
         ax.axis("off")
     handles = [
@@ -379,7 +394,7 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
             [rule_ess(n, k) for k in ks],
             color="black",
             ls="--",
-            lw=0.8,
+            lw=1.2,  # at 0.8 its legend entry's dashes could not be seen
             label=f"rule at each round's n equal-mass episodes ({', '.join(map(str, sizes))})"
             if j == 0
             else None,
@@ -389,13 +404,17 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
     markers = "osD^vP*X"
     for (task, method), rows in points.items():
         n = rows[0][2]
+        m = methods.index(method)
         ax.plot(
             [k for k, _, _ in rows],
             [e for _, e, _ in rows],
-            marker=markers[methods.index(method) % len(markers)],
+            marker=markers[m % len(markers)],
             color=f"C{tasks.index(task)}",
             ls="none",
-            ms=7,
+            # hollow, each method a size of its own: a marker on another one still shows
+            ms=9 - 2.5 * (m % 3),
+            mfc="none",
+            mew=1.6,
             label=f"{method_label(method)}, {task_label(task)}" + (f" ({n} episodes)" if n else ""),
         )
     ax.set_xscale("symlog", linthresh=1.0)
@@ -405,7 +424,11 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
     ax.set_xlabel("preference degree k (trained)")
     ax.set_ylabel("ESS / episodes, last quarter")
     ax.set_title("How much of each round the UOR weights leave to learn from")
-    ax.legend(fontsize=7, loc="lower left")
+    # below the axes: inside, it covered the markers at small k
+    fig.legend(
+        *ax.get_legend_handles_labels(), fontsize=8, loc="outside lower center", ncols=2,
+        handlelength=3,
+    )  # fmt: skip
     fig.savefig(out)
     plt.close(fig)
     return points
@@ -528,7 +551,7 @@ def _pad_x(ax, values: np.ndarray) -> None:
 
 
 def _interval_bars(ax, y, lo, hi, point, colors, with_ci) -> None:
-    """Each row's interval as a bar (only where it has one) and its point as a tick and dot."""
+    """Each row's interval as a bar (only where it has one) and its point as a dot."""
     ax.barh(
         y[with_ci],
         (hi - lo)[with_ci],
@@ -537,8 +560,8 @@ def _interval_bars(ax, y, lo, hi, point, colors, with_ci) -> None:
         color=np.array(colors)[with_ci],
         alpha=0.6,
     )
-    ax.vlines(point, y - 0.3, y + 0.3, color="black", lw=1.5)
-    ax.plot(point, y, "o", color="black", ms=3)
+    # the point alone, a dot: a vertical tick through it read as an error bar
+    ax.plot(point, y, "o", color="black", ms=5)
 
 
 def plot_aggregate_intervals(
