@@ -171,6 +171,9 @@ def test_the_ess_figure_keeps_its_legend_off_the_data_and_every_marker_visible(t
     assert len(markers) == 2
     assert all(line.get_markerfacecolor() == "none" for line in markers)  # hollow
     assert markers[0].get_markersize() != markers[1].get_markersize()  # one inside the other
+    fig.canvas.draw()
+    box = fig.legends[0].get_window_extent()
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.width  # the whole legend on the figure
     dashed = [line for line in ax.get_lines() if line.get_linestyle() == "--"]
     assert dashed and min(line.get_linewidth() for line in dashed) >= 1.2
 

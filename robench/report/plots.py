@@ -402,7 +402,7 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
     tasks = list(dict.fromkeys(t for t, _ in points))
     methods = list(dict.fromkeys(m for _, m in points))
     markers = "osD^vP*X"
-    for (task, method), rows in points.items():
+    for i, ((task, method), rows) in enumerate(points.items()):
         n = rows[0][2]
         m = methods.index(method)
         ax.plot(
@@ -411,8 +411,8 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
             marker=markers[m % len(markers)],
             color=f"C{tasks.index(task)}",
             ls="none",
-            # hollow, each method a size of its own: a marker on another one still shows
-            ms=9 - 2.5 * (m % 3),
+            # hollow, each series a size of its own: a marker on another one still shows
+            ms=11 - 2.5 * (i % 4),
             mfc="none",
             mew=1.6,
             label=f"{method_label(method)}, {task_label(task)}" + (f" ({n} episodes)" if n else ""),
@@ -425,8 +425,9 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
     ax.set_ylabel("ESS / episodes, last quarter")
     ax.set_title("How much of each round the UOR weights leave to learn from")
     # below the axes: inside, it covered the markers at small k
+    # one column: two of these long labels side by side were wider than the figure
     fig.legend(
-        *ax.get_legend_handles_labels(), fontsize=8, loc="outside lower center", ncols=2,
+        *ax.get_legend_handles_labels(), fontsize=8, loc="outside lower center", ncols=1,
         handlelength=3,
     )  # fmt: skip
     fig.savefig(out)
