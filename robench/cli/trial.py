@@ -90,14 +90,21 @@ def export_command(
 ) -> None:
     """Export a policy to Stable-Baselines3. Then `PPO.load(OUT).predict(obs,
     deterministic=True)` equals robench's action (observation normalisation included)."""
+    from robench.cli.app import check_folder
     from robench.export import to_sb3
     from robench.ppo.policy import Policy
 
     if not policy.exists():
         fail(f"{policy}: no such file")
+    if sb3.is_dir():
+        fail(f"--sb3 {sb3}: a folder, not a file; name the zip, e.g. {sb3 / 'policy.zip'}")
+    check_folder("--sb3", sb3, sb3.parent if str(sb3.parent) else Path("."))
     try:
         loaded = Policy.load(policy)
     except (ValueError, OSError, KeyError) as exc:
         fail(f"{policy}: cannot read a robench policy ({exc})")
-    written = to_sb3(loaded, sb3)
+    try:
+        written = to_sb3(loaded, sb3)
+    except OSError as exc:  # the folder was checked; a full disk, say, can still refuse
+        fail(f"--sb3 {sb3}: cannot write it ({exc.strerror or exc})")
     console.print(f"wrote {written}")

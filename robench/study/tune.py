@@ -15,9 +15,11 @@ one study through it. The best values become an overlay YAML that a suite pulls 
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import multiprocessing as mp
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,7 +31,16 @@ from robench import metrics
 from robench.study.suite import Suite, SuiteError
 from robench.words import plural
 
-__all__ = ["TuneSpec", "make_storage", "ppo_search_space", "run_study", "write_overlay"]
+__all__ = [
+    "TuneSpec",
+    "estimate_seconds",
+    "make_storage",
+    "ppo_search_space",
+    "protocol",
+    "protocol_mismatch",
+    "run_study",
+    "write_overlay",
+]
 
 TUNE_SEED_OFFSET = 10_000  # training seeds of tuning: never one of a suite's seeds
 CHECKPOINTS = 4
@@ -165,6 +176,102 @@ def objective(spec: TuneSpec, trial) -> float:
     return float(np.mean(scores))
 
 
+class _Recorder:
+    """Stands in for an Optuna trial to write down a search space: each ``suggest_*`` call's
+    name and range, answered with the range's low end."""
+
+    def __init__(self) -> None:
+        self.space: dict[str, str] = {}
+
+    def suggest_float(self, name, low, high, *, log=False, step=None):
+        self.space[name] = f"float [{low:g}, {high:g}]" + (" log" if log else "")
+        return low
+
+    def suggest_int(self, name, low, high, *, log=False, step=1):
+        self.space[name] = f"int [{low}, {high}]" + (" log" if log else "")
+        return low
+
+    def suggest_categorical(self, name, choices):
+        self.space[name] = f"one of {list(choices)}"
+        return choices[0]
+
+
+def protocol(spec: TuneSpec) -> dict[str, Any]:
+    """What a study's values measure, recorded in the study: trials of two protocols are not
+    comparable, so a resume must match it (:func:`protocol_mismatch`). The budget, the
+    training seeds, the objective, its metric and k, the validation set, the fingerprints of
+    the suite's settings for this method and task and of the method's code version, and the
+    search space."""
+    import hashlib
+    import json
+
+    from robench.api import make_task
+    from robench.registry import methods
+
+    base = spec.base()
+    budget = (
+        {"env_steps": int(spec.budget_env_steps)}
+        if spec.budget_env_steps
+        else {base.budget.unit: int(base.budget.amount)}
+    )
+    settings = {k: v for k, v in base.spec.to_dict().items() if k not in ("seed", "budget")}
+    settings.pop("method_config", None)
+    settings["method_config"] = {
+        k: v for k, v in base.spec.method_config.items() if k != "k"
+    }  # the searched keys are overwritten by each trial; the rest is the suite's
+    digest = hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode())
+    cls = methods.get(spec.method)
+    recorder = _Recorder()
+    cls.search_space(recorder, make_task(spec.task))
+    ppo_search_space(recorder)
+    k = spec.target_k()
+    return {
+        "budget": budget,
+        "seeds": int(spec.seeds),
+        "objective": spec.objective,
+        "metric": f"E{k:g}",
+        "validation": {"size": int(spec.validation_size), "seed": int(spec.validation_seed)},
+        "suite": digest.hexdigest()[:16],
+        "method": f"{spec.method} v{cls.version}",
+        "search_space": recorder.space,
+    }
+
+
+PROTOCOL_WORDS = {
+    "budget": "budget",
+    "seeds": "--seeds",
+    "objective": "--objective",
+    "metric": "objective metric (--k)",
+    "validation": "validation set",
+    "suite": "suite settings (fingerprint)",
+    "method": "method version",
+    "search_space": "search space",
+}
+
+
+def protocol_mismatch(study_name: str, recorded: dict, wanted: dict) -> str | None:
+    """One line naming how ``wanted`` differs from the study's ``recorded`` protocol, with
+    the way out; None when they agree."""
+    differ = [k for k in PROTOCOL_WORDS if recorded.get(k) != wanted.get(k)]
+    if not differ:
+        return None
+
+    def show(v):
+        if isinstance(v, dict) and set(v) <= {"env_steps", "iterations", "episodes"}:
+            return ", ".join(f"{n:,} {unit.replace('_', ' ')}" for unit, n in v.items())
+        return str(v)
+
+    parts = [
+        f"{PROTOCOL_WORDS[k]} {show(recorded.get(k))} there, {show(wanted.get(k))} here"
+        for k in differ
+    ]
+    return (
+        f"study {study_name!r} measured something else: {'; '.join(parts)}. Its values and "
+        "this run's would not be comparable: give this run another --study name, or resume "
+        "with the study's settings"
+    )
+
+
 def make_storage(url: str | None, results: str | Path, study: str):
     """An Optuna storage: a URL (``sqlite:///…``, ``postgresql://…``, ``mysql://…``),
     ``journal:///path/to/file.log`` for a journal file, or None for
@@ -185,14 +292,46 @@ def make_storage(url: str | None, results: str | Path, study: str):
     )
 
 
+def storage_problem(url: str | None, results: str | Path, study: str) -> str | None:
+    """Why the storage cannot be opened, in one phrase (an unknown scheme, a database file that
+    cannot be created), or None: checked before the first trial, so that a mistake is one line
+    and not a traceback after minutes of training."""
+    try:
+        storage = make_storage(url, results, study)
+    except Exception as exc:  # SQLAlchemy's and Optuna's errors, whatever their class
+        said = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        said = said.split(" (Background on this error")[0]
+        return f"Optuna cannot open it ({said})"
+    with contextlib.suppress(Exception):
+        storage.get_all_studies()  # a database that opened lazily fails here
+        return None
+    return "Optuna cannot read it"
+
+
 def _sampler(name: str, seed: int):
+    """A sampler whose random draws are seeded per trial, from ``seed`` and the trial's number
+    in the study (which the storage hands out once): a resumed study's new trials, and the
+    trials of processes sharing one storage with the same ``seed``, draw other parameters
+    than the trials before them, while the same study made afresh draws the same ones."""
     import optuna
 
+    if name not in ("tpe", "random"):
+        raise ValueError(f"unknown sampler {name!r}; choose tpe or random")
+    base = optuna.samplers.TPESampler if name == "tpe" else optuna.samplers.RandomSampler
+
+    class PerTrialSeeded(base):  # type: ignore[misc, valid-type]
+        def before_trial(self, study, trial) -> None:
+            first, second = np.random.SeedSequence([int(seed), int(trial.number)]).generate_state(2)
+            self._rng.rng.seed(int(first))
+            if hasattr(self, "_random_sampler"):  # TPE's random start
+                self._random_sampler._rng.rng.seed(int(second))
+            super().before_trial(study, trial)
+
     if name == "tpe":
-        return optuna.samplers.TPESampler(seed=seed, n_startup_trials=5)
-    if name == "random":
-        return optuna.samplers.RandomSampler(seed=seed)
-    raise ValueError(f"unknown sampler {name!r}; choose tpe or random")
+        # constant liar: a trial running in another process counts as a poor one, so that
+        # parallel workers do not all try the same promising point
+        return PerTrialSeeded(seed=seed, n_startup_trials=5, constant_liar=True)
+    return PerTrialSeeded(seed=seed)
 
 
 def _pruner(pruner):
@@ -238,8 +377,15 @@ def run_study(
     sampler: str = "tpe",
     pruner: Any = "median",
     seed: int = 0,
+    on_trial: Callable[[Any], None] | None = None,
 ):
     """Create or resume a study and run ``trials`` more trials of it, in ``workers`` processes.
+
+    A resumed study must measure what it measured before (:func:`protocol`, recorded in the
+    study when it is made): another budget, other seeds, another objective, suite settings,
+    method version or search space is refused with a ``ValueError`` naming the difference.
+    ``on_trial(frozen_trial)`` is called for each trial of this run as it finishes (from the
+    worker processes' storage, polled, when ``workers`` > 1).
 
     Returns:
         The Optuna study (all its trials, old and new).
@@ -251,6 +397,7 @@ def run_study(
         raise ValueError("--trials and --workers must be >= 1")
     spec.base()  # fails early if the suite has no such trial
     name = study_name or f"{spec.suite.name}-{spec.method}-{spec.task}"
+    wanted = protocol(spec)
     study = optuna.create_study(
         study_name=name,
         storage=make_storage(storage, results, name),
@@ -259,9 +406,24 @@ def run_study(
         sampler=_sampler(sampler, seed),
         pruner=_pruner(pruner),
     )
+    recorded = study.user_attrs.get("protocol")
+    if recorded is None and study.trials:
+        raise ValueError(
+            f"study {name!r} has {plural(len(study.trials), 'trial')} made before robench "
+            "recorded what a study measures (its budget, seeds and objective), so a resume "
+            "cannot be checked against them: give this run another --study name"
+        )
+    if recorded is not None:
+        mismatch = protocol_mismatch(name, recorded, wanted)
+        if mismatch:
+            raise ValueError(mismatch)
+    else:
+        study.set_user_attr("protocol", wanted)
     study.set_user_attr("target", f"E{spec.target_k():g} on the validation set")
+    known = {t.number for t in study.trials}
     if workers == 1:
-        study.optimize(lambda t: objective(spec, t), n_trials=trials, catch=())
+        callbacks = [] if on_trial is None else [lambda _s, t: on_trial(t)]
+        study.optimize(lambda t: objective(spec, t), n_trials=trials, catch=(), callbacks=callbacks)
         return study
     if spec.suite.path is None:
         raise ValueError("parallel tuning needs a suite loaded from a file")
@@ -279,12 +441,54 @@ def run_study(
     ]
     for p in procs:
         p.start()
-    for p in procs:
-        p.join()
+    told = set(known)
+    while any(p.is_alive() for p in procs):
+        for p in procs:
+            p.join(timeout=2.0)
+        if on_trial is not None:
+            told |= _tell_finished(study, told, on_trial)
+    if on_trial is not None:
+        _tell_finished(study, told, on_trial)
     failed = [p.exitcode for p in procs if p.exitcode != 0]
     if failed:
         raise RuntimeError(f"{plural(len(failed), 'tuning worker')} failed (exit codes {failed})")
     return optuna.load_study(study_name=name, storage=make_storage(storage, results, name))
+
+
+def _tell_finished(study, told: set[int], on_trial) -> set[int]:
+    """Call ``on_trial`` for each finished trial of ``study`` not in ``told``; their numbers."""
+    import optuna
+
+    new = set()
+    finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED,
+                optuna.trial.TrialState.FAIL)  # fmt: skip
+    for t in sorted(study.get_trials(deepcopy=False), key=lambda t: t.number):
+        if t.number not in told and t.state in finished:
+            on_trial(t)
+            new.add(t.number)
+    return new
+
+
+def estimate_seconds(spec: TuneSpec, trials: int, workers: int) -> tuple[float, bool]:
+    """Wall seconds of ``trials`` trials of a study on ``workers`` workers here, every trial
+    run to its end (pruning only shortens it), from the calibration ``robench check`` uses;
+    and whether the calibration was measured now."""
+    from robench.study.estimate import calibrate, cost_settings
+
+    base = spec.base()
+    cal, now = calibrate(spec.task, cost_settings(base))
+    steps = spec.budget_env_steps or base.budget.amount
+    if base.budget.unit != "env_steps" and not spec.budget_env_steps:
+        from robench.study.estimate import trial_steps
+
+        steps = trial_steps(base)[0]
+    from robench.spec import resolve
+
+    validation = CHECKPOINTS * spec.validation_size * resolve(base).task.max_episode_steps
+    per_seed = steps / cal.train_steps_per_s + validation / cal.eval_steps_per_s
+    per_trial = spec.seeds * per_seed
+    rounds = -(-trials // max(1, min(workers, os.cpu_count() or 1)))
+    return rounds * per_trial, now
 
 
 def best_values(study) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -293,9 +497,15 @@ def best_values(study) -> tuple[dict[str, Any], dict[str, Any]]:
     return dict(best.user_attrs["method_config"]), dict(best.user_attrs["ppo"])
 
 
+def default_overlay(spec: TuneSpec, results: str | Path) -> Path:
+    """``RESULTS/tuning/<method>-<task>.yaml``: beside the study's storage, in the results
+    folder that git ignores (an overlay is a result until a suite is meant to include it)."""
+    return Path(results) / "tuning" / f"{spec.method}-{spec.task}.yaml"
+
+
 def write_overlay(study, spec: TuneSpec, path: str | Path | None = None) -> Path:
-    """Write ``suites/tuned/<method>-<task>.yaml``: an ``overrides`` entry with the best values,
-    which a suite pulls in with ``include: [tuned/<method>-<task>.yaml]``."""
+    """Write the overlay (``path``, default :func:`default_overlay` under ``results``): an
+    ``overrides`` entry with the best values, which a suite pulls in with ``include:``."""
     _, ppo = best_values(study)
     searched = {key.removeprefix("ppo.") for key in study.best_trial.params}
     tuned_method = dict(study.best_trial.user_attrs["method_search"])
@@ -305,7 +515,7 @@ def write_overlay(study, spec: TuneSpec, path: str | Path | None = None) -> Path
             {"method": spec.method, "task": spec.task, "config": tuned_method, "ppo": tuned_ppo}
         ],
     }
-    path = Path(path) if path else Path("suites") / "tuned" / f"{spec.method}-{spec.task}.yaml"
+    path = Path(path) if path else default_overlay(spec, "results")
     path.parent.mkdir(parents=True, exist_ok=True)
     target = study.user_attrs.get("target", "objective")
     header = (
