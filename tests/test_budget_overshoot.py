@@ -52,6 +52,11 @@ def test_the_report_says_how_far_trials_went_past_their_budgets(tmp_path):
         f"({first}: 100 env steps of 80): the last iteration always runs whole "
         "(docs/suites.md)."
     ) in notes
+    for i, spec in enumerate(manifest["trials"].values()):  # 1.49% must not read as 1%
+        spec["budget"] = {"env_steps": 100 if i else 98.53}
+    manifest_path.write_text(json.dumps(manifest))
+    (note,) = [n for n in build_report(root, aggregate=False).notes if "past their" in n]
+    assert "by 0% (median) and at most 1.5% (" in note
     for spec in manifest["trials"].values():
         spec["budget"] = {"env_steps": 100}
     manifest_path.write_text(json.dumps(manifest))

@@ -157,10 +157,16 @@ def _overshoot_note(done: pd.DataFrame, manifest: dict[str, Any] | None) -> str 
     most, tid, steps, amount = max(past)
     median = float(np.median([p for p, *_ in past]))
     return (
-        f"the trials ran past their env-step budgets by {median:.0%} (median) and at most "
-        f"{most:.0%} ({tid}: {steps:,} env steps of {int(amount):,}): the last iteration "
+        f"the trials ran past their env-step budgets by {_share(median)} (median) and at most "
+        f"{_share(most)} ({tid}: {steps:,} env steps of {int(amount):,}): the last iteration "
         "always runs whole (docs/suites.md)."
     )
+
+
+def _share(x: float) -> str:
+    """A share as a percentage to one decimal under 10% (``1.5%``, where ``.0%`` said ``1%``
+    of 1,014,920 steps of 1,000,000), whole above (``25%``)."""
+    return f"{x:.0%}" if abs(x) >= 0.1 or x == 0 else f"{x:.1%}"
 
 
 def _current_versions(spec: dict[str, Any]) -> str | None:
