@@ -272,3 +272,13 @@ def test_in_a_pipe_a_tune_prints_its_estimate_then_a_line_per_trial(suite, tmp_p
     overlay = tmp_path / "r" / "tuning" / "epopt-inverted-pendulum.yaml"
     assert overlay.exists()
     assert "include: [" in result.output and "epopt-inverted-pendulum.yaml]`" in result.output
+
+
+def test_a_space_tunes_those_knobs_alone_and_a_wrong_name_is_one_line(suite, tmp_path):
+    only = TuneSpec(suite, "db-uor", "inverted-pendulum", seeds=1, validation_size=3,
+                    space=("actor_lr", "ent_coef"))  # fmt: skip
+    study = run_study(only, trials=1, results=tmp_path / "r", pruner="none")
+    assert set(study.trials[0].params) == {"ppo.actor_lr", "ppo.ent_coef"}  # no blocks
+    assert set(study.user_attrs["protocol"]["search_space"]) == {"ppo.actor_lr", "ppo.ent_coef"}
+    with pytest.raises(ValueError, match="'lr' is not a PPO knob robench tunes"):
+        TuneSpec(suite, "db-uor", "inverted-pendulum", space=("lr",))

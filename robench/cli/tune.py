@@ -52,6 +52,12 @@ def tune_command(
         help="Where to write the tuned overlay (default RESULTS/tuning/METHOD-TASK.yaml, which "
         "git ignores; point a suite's include: at it, or copy it next to the suite).",
     ),
+    space: str | None = typer.Option(
+        None,
+        help="Tune only these PPO knobs, comma-separated (actor_lr, critic_lr, clip_range, "
+        "n_epochs, minibatch_size, ent_coef), and none of the method's own: the same search "
+        "space for every method. Default: all of them and the method's own.",
+    ),
     seed: int = typer.Option(0, help="Seed of the sampler."),
     objective: ObjectiveName = typer.Option(
         ObjectiveName.final,
@@ -86,12 +92,19 @@ def tune_command(
         fail(f"--budget must be >= 1, got {budget}")
     if trials < 1 or workers < 1:
         fail(f"--trials and --workers must be >= 1, got {trials} and {workers}")
-    spec = TuneSpec(
-        s, method, task, k=k, seeds=seeds, budget_env_steps=budget, objective=objective.value
-    )
     try:
+        spec = TuneSpec(
+            s,
+            method,
+            task,
+            k=k,
+            seeds=seeds,
+            budget_env_steps=budget,
+            objective=objective.value,
+            space=tuple(x.strip() for x in space.split(",") if x.strip()) if space else (),
+        )
         spec.base()
-    except SuiteError as exc:
+    except (SuiteError, ValueError) as exc:
         fail(str(exc))
     name = study or f"{s.name}-{method}-{task}"
     # every path and the storage checked before the first trial, each mistake one line

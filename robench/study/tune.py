@@ -32,7 +32,9 @@ from robench.study.suite import Suite, SuiteError
 from robench.words import plural
 
 __all__ = [
+    "PPO_SPACE",
     "TuneSpec",
+    "check_space",
     "estimate_seconds",
     "make_storage",
     "ppo_search_space",
@@ -48,16 +50,33 @@ CHECKPOINTS = 4
 OBJECTIVES = ("final", "area")
 
 
-def ppo_search_space(trial) -> dict[str, Any]:
-    """The PPO knobs every method is tuned over."""
-    return {
-        "actor_lr": trial.suggest_float("ppo.actor_lr", 1e-5, 2e-3, log=True),
-        "critic_lr": trial.suggest_float("ppo.critic_lr", 1e-5, 2e-3, log=True),
-        "clip_range": trial.suggest_float("ppo.clip_range", 0.1, 0.3),
-        "n_epochs": trial.suggest_int("ppo.n_epochs", 3, 15),
-        "minibatch_size": trial.suggest_categorical("ppo.minibatch_size", [32, 64, 128, 256]),
-        "ent_coef": trial.suggest_float("ppo.ent_coef", 1e-8, 1e-2, log=True),
-    }
+PPO_SPACE = {
+    "actor_lr": lambda t: t.suggest_float("ppo.actor_lr", 1e-5, 2e-3, log=True),
+    "critic_lr": lambda t: t.suggest_float("ppo.critic_lr", 1e-5, 2e-3, log=True),
+    "clip_range": lambda t: t.suggest_float("ppo.clip_range", 0.1, 0.3),
+    "n_epochs": lambda t: t.suggest_int("ppo.n_epochs", 3, 15),
+    "minibatch_size": lambda t: t.suggest_categorical("ppo.minibatch_size", [32, 64, 128, 256]),
+    "ent_coef": lambda t: t.suggest_float("ppo.ent_coef", 1e-8, 1e-2, log=True),
+}
+"""The PPO knobs every method is tuned over, each with its range (the paper's Table 5
+learning rates, 4e-4 to 8e-4, and its baselines' 5e-4 lie inside)."""
+
+
+def ppo_search_space(trial, only: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The PPO knobs every method is tuned over (:data:`PPO_SPACE`); ``only``: these alone."""
+    names = only or tuple(PPO_SPACE)
+    return {name: PPO_SPACE[name](trial) for name in names}
+
+
+def check_space(space: tuple[str, ...]) -> None:
+    """Refuse an unknown knob in one line, with the known ones."""
+    from robench.registry import did_you_mean
+
+    for name in space:
+        if name not in PPO_SPACE:
+            raise ValueError(
+                f"--space: {name!r} is not a PPO knob robench tunes{did_you_mean(name, PPO_SPACE)}"
+            )
 
 
 @dataclass
@@ -75,8 +94,14 @@ class TuneSpec:
     objective: str = "final"
     """``final``: the validation curve's last point (the trained policy); ``area``: the mean
     of its points, which rewards learning early as well as well."""
+    space: tuple[str, ...] = ()
+    """The PPO knobs to tune (names of :data:`PPO_SPACE`); empty: all of them and the
+    method's own knobs. Given, the method's own knobs keep the suite's values, so that every
+    method is tuned over the same space."""
 
     def __post_init__(self) -> None:
+        self.space = tuple(self.space)
+        check_space(self.space)
         if self.objective not in OBJECTIVES:
             raise ValueError(
                 f"objective: must be {' or '.join(OBJECTIVES)}, got {self.objective!r}"
@@ -121,9 +146,9 @@ def objective(spec: TuneSpec, trial) -> float:
     ensure_loaded(base.spec.plugins)  # a worker process of the study loads the suite's plugins
     task = make_task(spec.task)
     cls = methods.get(spec.method)
-    searched = cls.search_space(trial, task)
+    searched = {} if spec.space else cls.search_space(trial, task)
     method_values = {**base.spec.method_config, **searched}
-    ppo_values = {**base.spec.ppo, **ppo_search_space(trial)}
+    ppo_values = {**base.spec.ppo, **ppo_search_space(trial, spec.space)}
     from robench.budget import Budget
 
     budget = Budget("env_steps", spec.budget_env_steps) if spec.budget_env_steps else base.budget
@@ -222,8 +247,9 @@ def protocol(spec: TuneSpec) -> dict[str, Any]:
     digest = hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode())
     cls = methods.get(spec.method)
     recorder = _Recorder()
-    cls.search_space(recorder, make_task(spec.task))
-    ppo_search_space(recorder)
+    if not spec.space:
+        cls.search_space(recorder, make_task(spec.task))
+    ppo_search_space(recorder, spec.space)
     k = spec.target_k()
     return {
         "budget": budget,
