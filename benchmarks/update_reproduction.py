@@ -58,6 +58,7 @@ from robench.report.render import (
     tables_markdown,
 )
 from robench.report.tables import nearest_k
+from robench.words import plural
 
 ROOT = Path(__file__).resolve().parent.parent
 STORE = ROOT / "results" / "reference" / "reduced-2"
@@ -195,6 +196,52 @@ def claims_block(report) -> tuple[str, dict[str, str]]:
         "claims_per_task": md_table(header, body) if body else empty["claims_per_task"],
         "claims_coverage": coverage_sentence(coverage) if coverage else "",
     }
+
+
+def mended_block(report) -> dict[str, str]:
+    """The two statistics mended after the results were seen, each disclosed as such: the
+    k effect with each seed grouped on its own beside the declared pooled test, and the rows
+    drawn again with 20,000 replicates where 2,000 left a p-value at the floor."""
+    from robench.report.claims import FINE_REPS, assess_claims
+    from robench.report.claims_render import per_seed_rows
+    from robench.report.references import suite_references
+
+    table = report.claims
+    out = {"mended_k": "No k-effect rows yet.", "mended_holm": "No claims yet."}
+    if table.empty:
+        return out
+    header, body = per_seed_rows(report)
+    if body:
+        changed = sum(row[4] != row[6] for row in body)
+        out["mended_k"] = (
+            md_table(header, body)
+            + f"\n\nGrouping each seed first changes {changed} of {len(body)} verdicts."
+        )
+    reps = int(table.reps.min())
+    redrawn = table[table.reps > reps]
+    refs, _ = suite_references(STORE.parent, STORE.name)
+    first = assess_claims(report, refs.claims, references=refs, reps=reps, seed=0,
+                          root=STORE.parent, resolve=False)  # fmt: skip
+    keys = ["claim", "test_set", "method", "comparator", "role"]
+    before = first.set_index(keys).verdict_holm
+    now = table.set_index(keys).verdict_holm
+    moved = [(k, before[k], now[k]) for k in now.index if k in before.index and before[k] != now[k]]
+    said = (
+        f"{plural(len(redrawn), 'row')} of the {len(table)} had a p-value at the floor of "
+        f"{reps:,} replicates (1/{reps + 1:,}), where Holm's multiplier, not the data, decided "
+        f"the adjusted verdict; each was drawn again with {FINE_REPS:,} (the `reps` column of "
+        f"`claims.csv`), so the smallest p-value a row can show is 1/{FINE_REPS + 1:,}. "
+    )
+    if moved:
+        said += (
+            "This changed the verdict after Holm of "
+            + "; ".join(f"{k[2]} against {k[3]} on {k[1]} ({k[0]}: {a} → {b})" for k, a, b in moved)
+            + "."
+        )
+    else:
+        said += "No verdict after Holm changed."
+    out["mended_holm"] = said
+    return out
 
 
 def curves_block(report) -> str:
@@ -406,6 +453,7 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f["across"] = strip_heading(aggregate_markdown(report, level="###")) or "No statistics yet."
     f["claims"], summary = claims_block(report)
     f.update(summary)
+    f.update(mended_block(report))
     f["curves"] = curves_block(report)
     f["curves_across"] = curves_across_block(report)
     f["diagnostics"] = strip_heading(diagnostics_markdown(report, level="###"))

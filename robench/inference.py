@@ -200,9 +200,25 @@ def art_slope(low_k: np.ndarray, high_k: np.ndarray, groups: int = 10) -> float:
     larger k gains most, or loses least, on the poorer trajectories."""
     a, b = art_groups(low_k, groups), art_groups(high_k, groups)
     with np.errstate(divide="ignore", invalid="ignore"):
-        d = (b - a) / np.abs(a)
-    g = np.arange(1, groups + 1, dtype=float)
+        return _slope_of((b - a) / np.abs(a))
+
+
+def _slope_of(d: np.ndarray) -> float:
+    g = np.arange(1, d.size + 1, dtype=float)
     return float(np.sum((g - g.mean()) * (d - d.mean())) / np.sum((g - g.mean()) ** 2))
+
+
+def art_slope_per_seed(
+    low_k: Sequence[np.ndarray], high_k: Sequence[np.ndarray], groups: int = 10
+) -> float:
+    """:func:`art_slope` with each seed's returns sorted into ``groups`` on their own, the
+    group means then averaged over seeds, so that a group holds every seed's poorer
+    trajectories rather than mostly the poor seeds' (pooled sorting puts a bimodal study's
+    weak seeds in the low groups)."""
+    a = np.mean([art_groups(r, groups) for r in low_k], axis=0)
+    b = np.mean([art_groups(r, groups) for r in high_k], axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _slope_of((b - a) / np.abs(a))
 
 
 def art_slope_replicates(
@@ -212,17 +228,25 @@ def art_slope_replicates(
     *,
     reps: int = 2000,
     seed: int | np.random.SeedSequence = 0,
+    per_seed: bool = False,
 ) -> tuple[float, np.ndarray]:
-    """:func:`art_slope` of the test returns pooled over seeds, and its bootstrap replicates:
-    the seeds (each an array of its test returns) of each k resampled with replacement, their
-    returns pooled again."""
+    """:func:`art_slope` of the test returns pooled over seeds (``per_seed``:
+    :func:`art_slope_per_seed`), and its bootstrap replicates: the seeds (each an array of its
+    test returns) of each k resampled with replacement, their returns pooled again (or
+    grouped per seed again)."""
     rng = np.random.default_rng(seed)
-    point = art_slope(np.concatenate(low_k), np.concatenate(high_k), groups)
+
+    def slope(lo, hi) -> float:
+        if per_seed:
+            return art_slope_per_seed(lo, hi, groups)
+        return art_slope(np.concatenate(lo), np.concatenate(hi), groups)
+
+    point = slope(list(low_k), list(high_k))
     out = np.empty(reps)
     for b in range(reps):
         lo = [low_k[i] for i in rng.integers(0, len(low_k), len(low_k))]
         hi = [high_k[i] for i in rng.integers(0, len(high_k), len(high_k))]
-        out[b] = art_slope(np.concatenate(lo), np.concatenate(hi), groups)
+        out[b] = slope(lo, hi)
     return point, out
 
 

@@ -49,6 +49,25 @@ def test_the_art_slope_by_hand():
     assert point == pytest.approx(-0.1) and np.allclose(boot, -0.1)  # identical seeds
 
 
+def test_the_per_seed_art_slope_by_hand():
+    """Two seeds of two returns each, two groups. A good seed (returns 10, 12) and a poor one
+    (0, 2) at the low k; the high k lifts each seed's poorer trajectory by 1. Pooled, the
+    low group is the poor seed's two returns (0, 2 → 1, 2): ART 1 → 1.5, +50%; the high group
+    the good seed's (10, 12 → 11, 12): 11 → 11.5, +4.5%; slope 0.045 − 0.5 = −0.4545. Per
+    seed, group 1 is each seed's poorer return (10 and 0 → mean 5; lifted 11 and 1 → 6),
+    +20%; group 2 each seed's better one (12 and 2 → 7, unchanged), 0; slope −0.2."""
+    good, poor = np.array([10.0, 12.0]), np.array([0.0, 2.0])
+    low = [good, poor]
+    high = [good + np.array([1.0, 0.0]), poor + np.array([1.0, 0.0])]
+    pooled = inference.art_slope(np.concatenate(low), np.concatenate(high), 2)
+    assert pooled == pytest.approx(0.5 / 11 - 0.5)
+    assert inference.art_slope_per_seed(low, high, 2) == pytest.approx(-0.2)
+    point, boot = inference.art_slope_replicates(low, high, 2, reps=20, per_seed=True)
+    assert point == pytest.approx(-0.2) and boot.shape == (20,)
+    same, _ = inference.art_slope_replicates(low, high, 2, reps=5)  # pooled, as before
+    assert same == pytest.approx(pooled)
+
+
 def test_the_reference_is_resampled_with_the_comparators_draws():
     x = np.array([2.0, 2.0, 2.0])
     y = np.array([0.5, 1.0, 1.5])  # DR-G: the comparator and the high reference

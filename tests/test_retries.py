@@ -27,13 +27,19 @@ EVERY_ITERATION = 1e-9  # seconds between checkpoints: one at every iteration bo
 
 
 class KillOnce(RunEvents):
-    """SIGKILLs the worker of ``victim`` once it has reported ``at`` iterations."""
+    """SIGKILLs the worker of ``victim`` once it has reported ``at`` iterations and the driver
+    has stored a checkpoint of it (``checkpoints``: the store's folder of them). Killed on the
+    iteration count alone, a loaded machine sometimes lost the worker before its first
+    checkpoint reached the driver, and the retry then started over."""
 
-    def __init__(self, executor: LocalExecutor, victim: str, at: int) -> None:
+    def __init__(self, executor: LocalExecutor, victim: str, at: int, checkpoints) -> None:
         self.executor, self.victim, self.at, self.killed = executor, victim, at, False
+        self.checkpoint = checkpoints / f"{victim}.npz"
 
     def trial_progress(self, trial_id, row) -> None:
-        if trial_id == self.victim and not self.killed and row["iteration"] + 1 >= self.at:
+        if trial_id != self.victim or self.killed or row["iteration"] + 1 < self.at:
+            return
+        if self.checkpoint.exists():
             os.kill(self.executor._running[trial_id].proc.pid, signal.SIGKILL)
             self.killed = True
 
@@ -49,7 +55,7 @@ def test_a_lost_worker_is_retried_from_its_checkpoint_and_ends_as_a_straight_run
     assert straight.done == 2
     victim = suite.trials[0].trial_id()
     executor = LocalExecutor(workers=2)
-    events = KillOnce(executor, victim, at=4)
+    events = KillOnce(executor, victim, at=4, checkpoints=tmp_path / "r" / "retry" / ".checkpoints")
     summary = run_suite(suite, tmp_path / "r", executor, events, checkpoint_every_s=EVERY_ITERATION)
     assert events.killed
     assert (summary.done, summary.failed, summary.retried, summary.retries_resumed) == (2, 0, 1, 1)
@@ -79,7 +85,7 @@ def test_without_retries_a_lost_trial_is_stored_as_failed(tmp_path):
         suite,
         tmp_path,
         executor,
-        KillOnce(executor, victim, at=2),
+        KillOnce(executor, victim, at=2, checkpoints=tmp_path / "retry" / ".checkpoints"),
         checkpoint_every_s=EVERY_ITERATION,
         retries=0,
     )

@@ -23,7 +23,11 @@ test set and claimant method, :func:`assess_claims` gives:
   every task, ``most`` on more than half of them (:data:`robench.study.report_block.MOST`).
 - **k effect**: per method and consecutive pair of ks, the least-squares slope over the sorted
   groups of the normalised ART difference (:func:`robench.inference.art_slope`), with a
-  bootstrap over seeds; below 0 supports the claim.
+  bootstrap over seeds; below 0 supports the claim. The returns are pooled over seeds before
+  they are grouped, as declared; beside it, in ``.attrs["k_effect_per_seed"]`` and outside
+  Holm's family, the sensitivity analysis with each seed grouped on its own
+  (:func:`robench.inference.art_slope_per_seed`), since pooling sorts a bimodal study's poor
+  seeds into the low groups.
 - **budget effect**: per method and comparator (every one of ``against``), the change of the
   IQM difference of normalised scores from an early budget to the full one, with its interval,
   measured twice: within the same trials on the held-out curve (the point at ``early`` of the
@@ -46,6 +50,7 @@ method by name: the claims come from the caller.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import partial
 
 import numpy as np
 import pandas as pd
@@ -95,8 +100,11 @@ CLAIM_COLUMNS = (
     "tasks_needed",
     "per_task_verdict",
     "per_task_counts",
+    "reps",
 )
-"""``role``: ``strongest (validation)`` / ``strongest (test)`` (the comparator the rule picked),
+"""``reps``: the bootstrap replicates the row was drawn with (:data:`FINE_REPS` where the
+first draw left a p-value at its floor). ``role``: ``strongest (validation)`` /
+``strongest (test)`` (the comparator the rule picked),
 ``fixed`` (the fixed comparator beside it), ``declared`` (the claim's one comparator), or the
 pair of ks of a k effect (``k 0 → 1``; then ``diff`` is the ART slope). ``threshold``: where
 no effect lies (0, or ``-margin`` for a ``not worse`` claim). ``p_for``/``p_against``:
@@ -338,8 +346,12 @@ def _per_task(claim, test_set, method, rivals_runs, reps, seed) -> tuple[list[di
     }
 
 
-def _k_effect_rows(report: Report, claim: Claim, reps: int, seed: int) -> list[dict]:
-    """Per test set, method and consecutive pair of ks: the ART slope with its interval."""
+def _k_effect_rows(
+    report: Report, claim: Claim, reps: int, seed: int, per_seed: bool = False
+) -> list[dict]:
+    """Per test set, method and consecutive pair of ks: the ART slope with its interval, the
+    returns pooled over seeds before they are grouped (the declared test), or (``per_seed``)
+    each seed's returns grouped on their own (the sensitivity analysis)."""
     rows = []
     planned = getattr(report, "planned", None)
     if planned is None or claim.task not in set(planned.task):
@@ -360,23 +372,27 @@ def _k_effect_rows(report: Report, claim: Claim, reps: int, seed: int) -> list[d
             present = [k for k in claim.ks if k in per_k]
             for a, b in zip(present[:-1], present[1:]):
                 stream = aggregate._stream(seed, "k", claim.name, test_set, method, f"{a}-{b}")
-                point, boot = inference.art_slope_replicates(
-                    per_k[a], per_k[b], claim.groups, reps=reps, seed=stream
-                )
-                d = inference.percentile_interval(point, boot)
-                # the claim: the slope lies below 0 (flip the sign to read it as "better")
-                p_above_0, p_below_0 = inference.p_values(boot, 0.0)
-                v = verdict("better", -d.point, -d.high, -d.low, np.nan, np.nan)
-                rows.append(
-                    {"claim": claim.name, "kind": claim.kind, "test_set": test_set,
+
+                def compute(n, a=a, b=b, stream=stream, test_set=test_set, method=method,
+                            per_k=per_k):  # fmt: skip
+                    point, boot = inference.art_slope_replicates(
+                        per_k[a], per_k[b], claim.groups, reps=n, seed=stream, per_seed=per_seed
+                    )
+                    d = inference.percentile_interval(point, boot)
+                    # the claim: the slope lies below 0 (flip the sign to read it as "better")
+                    p_above_0, p_below_0 = inference.p_values(boot, 0.0)
+                    v = verdict("better", -d.point, -d.high, -d.low, np.nan, np.nan)
+                    return {"claim": claim.name, "kind": claim.kind, "test_set": test_set,
                      "metric": "ART slope", "method": method, "comparator": f"k={a:g}",
-                     "role": f"k {a:g} → {b:g}", "threshold": 0.0, "diff": d.point,
+                     "role": f"k {a:g} → {b:g}" + (", per seed" if per_seed else ""),
+                     "threshold": 0.0, "diff": d.point,
                      "diff_lo": d.low, "diff_hi": d.high, "p_improve": np.nan, "p_lo": np.nan,
                      "p_hi": np.nan, "n_tasks": 1, "p_for": p_below_0, "p_against": p_above_0,
                      "verdict": v, "tasks_holding": np.nan, "tasks_needed": np.nan,
                      "per_task_verdict": "",
-                     "per_task_counts": f"{len(per_k[a])} and {len(per_k[b])} seeds"}
-                )  # fmt: skip
+                     "per_task_counts": f"{len(per_k[a])} and {len(per_k[b])} seeds"}  # fmt: skip
+
+                rows.append({**compute(reps), "_refine": compute})
     return rows
 
 
@@ -475,19 +491,10 @@ def _budget_effect_rows(report, claim, references, root, reps, seed, min_runs) -
             late, early = _curve_runs(report, claim, method, rival)
             if late:
                 stream = aggregate._stream(seed, "budget", claim.name, method, rival)
-                rows.append(
-                    _change_row(
-                        claim,
-                        "held-out",
-                        method,
-                        rival,
-                        f"held-out {share} → end",
-                        late,
-                        early,
-                        (stream, stream),
-                        reps,
-                    )
-                )  # fmt: skip  (one stream: the same seeds resampled at both points)
+                # one stream: the same seeds resampled at both points
+                args = (claim, "held-out", method, rival, f"held-out {share} → end", late, early,
+                        (stream, stream))  # fmt: skip
+                rows.append({**_change_row(*args, reps), "_refine": partial(_change_row, *args)})
     before = _early_report(report, claim, root, references, reps, seed)
     if before is None or before.normalised.empty:
         return rows
@@ -517,10 +524,11 @@ def _budget_effect_rows(report, claim, references, root, reps, seed, min_runs) -
                     aggregate._stream(seed, "budget", claim.name, test_set, method, rival),
                     aggregate._stream(seed, "budget-early", claim.name, test_set, method, rival),
                 )
-                rows.append(_change_row(
-                    claim, test_set, method, rival, f"vs {claim.early_suite}",
-                    {t: late[t] for t in tasks}, {t: early[t] for t in tasks}, streams, reps,
-                ))  # fmt: skip
+                late = {t: late[t] for t in tasks}
+                early = {t: early[t] for t in tasks}
+                args = (claim, test_set, method, rival, f"vs {claim.early_suite}", late, early,
+                        streams)  # fmt: skip
+                rows.append({**_change_row(*args, reps), "_refine": partial(_change_row, *args)})
     return rows
 
 
@@ -532,6 +540,27 @@ def _share_words(share: float) -> str:
     return f"{f.numerator}/{f.denominator}" if abs(float(f) - share) < 1e-9 else f"{share:.0%}"
 
 
+FINE_REPS = 20_000
+"""Replicates a row is drawn again with when a p-value of it lies at the floor of the first
+draw: at 2,000, ``1/2001`` is the smallest p-value a bootstrap can give, and Holm's
+multiplier of that floor decided verdicts (one row changed verdict between bootstrap seeds)."""
+
+
+def _resolve(rows: list[dict], reps: int, redraw: bool = True) -> None:
+    """Draw again, with :data:`FINE_REPS` (or ten times ``reps``, whichever is more), every row
+    whose smaller p-value lies at the floor ``1/(reps + 1)`` (none when ``redraw`` is False);
+    ``reps`` records each row's draw."""
+    fine = max(FINE_REPS, 10 * reps)
+    floor = 1.0 / (reps + 1)
+    for row in rows:
+        refine = row.pop("_refine", None)
+        row["reps"] = reps
+        low = min(row.get("p_for", np.nan), row.get("p_against", np.nan))
+        if redraw and refine is not None and np.isfinite(low) and low <= floor * (1 + 1e-9):
+            row.update(refine(fine))
+            row["reps"] = fine
+
+
 def assess_claims(
     report: Report,
     claims: Sequence[Claim],
@@ -541,6 +570,7 @@ def assess_claims(
     seed: int = 0,
     min_runs: int = 2,
     root=None,
+    resolve: bool = True,
 ) -> pd.DataFrame:
     """One row per claim, test set, claimant method and comparator role
     (:data:`CLAIM_COLUMNS`), with Holm's correction over all of them; the per-task rows in
@@ -552,14 +582,18 @@ def assess_claims(
     reference that is a method's mean has its runs resampled in every replicate; without, the
     report's normalised scores are taken as given. Intervals are 95%, from ``reps``
     stratified-bootstrap replicates seeded per row (the same store gives the same table).
-    ``root``: the results folder, where a ``budget effect`` finds its ``early_suite``."""
+    ``root``: the results folder, where a ``budget effect`` finds its ``early_suite``.
+    ``resolve``: draw a row again with :data:`FINE_REPS` where a p-value of it lies at the
+    first draw's floor (False: every row as first drawn, to show what the redraw changed)."""
     if min_runs < 1:
         raise ValueError(f"min_runs must be >= 1, got {min_runs}")
     rows: list[dict] = []
     per_task: list[dict] = []
+    per_seed: list[dict] = []  # the k effect's sensitivity analysis, outside Holm's family
     for claim in claims:
         if claim.kind == "k effect":
             rows += _k_effect_rows(report, claim, reps, seed)
+            per_seed += _k_effect_rows(report, claim, reps, seed, per_seed=True)
             continue
         if claim.kind == "budget effect":
             rows += _budget_effect_rows(report, claim, references, root, reps, seed, min_runs)
@@ -608,8 +642,13 @@ def assess_claims(
                     rows.append(
                         {"claim": claim.name, "kind": claim.kind, "test_set": test_set,
                          "metric": claim.metric, "method": method, "comparator": rival,
-                         "role": role, **_comparison(claim, runs, stream, reps), **summary}
+                         "role": role, **_comparison(claim, runs, stream, reps), **summary,
+                         "_refine": partial(_comparison, claim, runs, stream)}
                     )  # fmt: skip
+    _resolve(rows, reps, redraw=resolve)
+    for row in per_seed:  # outside the family: as drawn
+        row.pop("_refine", None)
+        row["reps"] = reps
     table = pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
     if not table.empty:
         table["p_for_holm"] = inference.holm(table["p_for"].to_numpy(float))
@@ -619,6 +658,7 @@ def assess_claims(
             for v, a, b in zip(table.verdict, table.p_for_holm, table.p_against_holm)
         ]
     table.attrs["per_task"] = pd.DataFrame(per_task, columns=list(PER_TASK_COLUMNS))
+    table.attrs["k_effect_per_seed"] = pd.DataFrame(per_seed, columns=list(CLAIM_COLUMNS))
     return table
 
 

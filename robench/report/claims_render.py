@@ -14,10 +14,12 @@ from robench.report.tables import Report
 
 __all__ = [
     "CLAIMS_EXPLANATION",
+    "PER_SEED_EXPLANATION",
     "claim_tables",
     "claims_markdown",
     "claims_rows",
     "coverage_sentence",
+    "per_seed_rows",
     "per_task_rows",
     "plot_claims",
     "print_claims",
@@ -121,6 +123,11 @@ def print_claims(report: Report, console, full: bool = True) -> None:
     header, body = per_task_rows(report)
     if body and full:
         print_fitted(console, header, body, "Claims per task", keys=4)
+    header, body = per_seed_rows(report)
+    if body and full:
+        console.print(PER_SEED_EXPLANATION, highlight=False)
+        print_fitted(console, header, body, "The effect of k, each seed grouped on its own",
+                     keys=3)  # fmt: skip
 
 
 def per_task_rows(report: Report) -> tuple[list[str], list[list[str]]]:
@@ -161,7 +168,43 @@ def claims_markdown(report: Report, level: str = "##") -> str:
     header, body = per_task_rows(report)
     if body:
         out += [f"{level}# Claims per task", "", md_table(header, body), ""]
+    header, body = per_seed_rows(report)
+    if body:
+        out += [f"{level}# The effect of k with each seed grouped on its own", "",
+                PER_SEED_EXPLANATION, "", md_table(header, body), ""]  # fmt: skip
     return "\n".join(out)
+
+
+PER_SEED_EXPLANATION = (
+    "A sensitivity analysis of the k-effect claim, outside Holm's family: the declared test "
+    "pools every seed's test returns before it sorts them into groups, so when a task's seeds "
+    "are bimodal the low groups hold mostly the poor seeds' trajectories. Here each seed's "
+    "returns are grouped on their own and the group means averaged over seeds; the "
+    "bootstrap resamples seeds as before."
+)
+
+
+def per_seed_rows(report: Report) -> tuple[list[str], list[list[str]]]:
+    """The k effect's per-seed sensitivity rows beside the declared, pooled ones."""
+    per_seed = report.claims.attrs.get("k_effect_per_seed")
+    if per_seed is None or per_seed.empty:
+        return [], []
+    pooled = report.claims[report.claims["kind"] == "k effect"]
+    header = ["set", "method", "ks", "pooled slope [95% CI]", "verdict", "per seed [95% CI]",
+              "verdict"]  # fmt: skip
+    body = []
+    for r in per_seed.itertuples():
+        role = r.role.removesuffix(", per seed")
+        hit = pooled[(pooled.test_set == r.test_set) & (pooled.method == r.method)
+                     & (pooled.role == role)]  # fmt: skip
+        p = hit.iloc[0] if len(hit) else None
+        body.append([
+            r.test_set, method_label(r.method), role.removeprefix("k "),
+            "–" if p is None else f"{p['diff']:+.3f} [{p['diff_lo']:+.3f}, {p['diff_hi']:+.3f}]",
+            "–" if p is None else p["verdict"],
+            f"{r.diff:+.3f} [{r.diff_lo:+.3f}, {r.diff_hi:+.3f}]", r.verdict,
+        ])  # fmt: skip
+    return header, body
 
 
 def coverage_sentence(coverage: dict) -> str:

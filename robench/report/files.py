@@ -64,7 +64,8 @@ def write_report_files(report: Report, out, with_paper: bool = False) -> list:
     """Write ``report.md``, ``tables.csv``, ``stats.csv``, ``diagnostics.csv`` (what each
     method did in training), the statistics across tasks' CSVs, the claims' rows
     (``claims.csv``, one per comparison, :data:`robench.report.claims.CLAIM_COLUMNS`, and
-    ``claims-per-task.csv``) and every figure (:func:`draw_figures`) into ``out``."""
+    ``claims-per-task.csv``, and ``claims-k-per-seed.csv``, the k effect with each seed grouped
+    on its own) and every figure (:func:`draw_figures`) into ``out``."""
     from robench.trial import write_atomic
 
     out = Path(out)
@@ -93,6 +94,10 @@ def write_report_files(report: Report, out, with_paper: bool = False) -> list:
         if per_task is not None and not per_task.empty:
             write_atomic(out / "claims-per-task.csv", per_task.to_csv(index=False))
             written.append(out / "claims-per-task.csv")
+        per_seed = report.claims.attrs.get("k_effect_per_seed")
+        if per_seed is not None and not per_seed.empty:  # the sensitivity analysis
+            write_atomic(out / "claims-k-per-seed.csv", per_seed.to_csv(index=False))
+            written.append(out / "claims-k-per-seed.csv")
     return [*written, *(out / f for f in figures)]
 
 
