@@ -148,3 +148,26 @@ def test_the_guide_example_runs_on_the_committed_store(tmp_path, monkeypatch):
     table = namespace["table"]
     assert set(table.columns) >= {"claim", "method", "comparator", "verdict"}
     assert (tmp_path / "claims.png").exists() or table.empty
+
+
+def test_a_row_at_the_bootstraps_floor_is_drawn_again_with_20000_replicates():
+    """At 2,000 replicates the smallest p-value is 1/2001; a row there is drawn again with
+    FINE_REPS (here a stand-in draw that says how many it was given), the others stay."""
+    from robench.report.claims import FINE_REPS, _resolve
+
+    def redraw(n):
+        return {"p_for": 1 / (n + 1), "p_against": 1.0, "diff": float(n)}
+
+    floor = {"p_for": 1 / 2001, "p_against": 1.0, "diff": 0.0, "_refine": redraw}
+    inside = {"p_for": 0.3, "p_against": 0.7, "diff": 0.0, "_refine": redraw}
+    rows = [dict(floor), dict(inside)]
+    _resolve(rows, 2000)
+    assert rows[0]["reps"] == FINE_REPS == 20_000 and rows[0]["diff"] == 20_000
+    assert rows[0]["p_for"] == pytest.approx(1 / 20_001)
+    assert rows[1]["reps"] == 2000 and rows[1]["diff"] == 0.0 and "_refine" not in rows[1]
+    kept = [dict(floor)]
+    _resolve(kept, 2000, redraw=False)
+    assert kept[0]["reps"] == 2000 and kept[0]["p_for"] == pytest.approx(1 / 2001)
+    more = [dict(floor, p_for=1 / 5001)]
+    _resolve(more, 5000)
+    assert more[0]["reps"] == 50_000  # ten times a larger first draw
