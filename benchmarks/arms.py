@@ -117,6 +117,9 @@ def _means(report, task: str, seeds: set[int] | None = None) -> pd.DataFrame:
 def round_block(round_report, main_report, task: str = "half-cheetah") -> tuple[str, dict]:
     """The round-size arm beside the main study's trials of the same task and seeds."""
     facts: dict[str, str] = {}
+    # what the larger round carries besides its episodes per update, at the same updates: the
+    # ratio of the two rounds' episodes per iteration (the arm's 100 to the study's 16)
+    facts["round_ratio"] = f"{ROUND_SIZES[1] / ROUND_SIZES[0]:g}"
     if round_report is None or not (round_report.planned.status == "done").any():
         facts["round_sentence"] = "No trial of the round-size arm has finished yet."
         return "No trial of the round-size arm has finished yet.", facts
@@ -178,7 +181,11 @@ def round_block(round_report, main_report, task: str = "half-cheetah") -> tuple[
             "round_wins_worst10_16": f"{wins['16']['worst10']}",
         }
     )
-    facts["round_sentence"] = round_sentence(wins, pairs, shortfall, ess)
+    absolute = {
+        m: tuple(means[a].get(("in-range", m, 21.0, "worst10"), np.nan) for a in ("16", "100"))
+        for m in UOR
+    }
+    facts["round_sentence"] = round_sentence(wins, pairs, shortfall, ess, absolute)
     return "\n".join(parts).strip(), facts
 
 
@@ -186,11 +193,19 @@ def _percent(x: float) -> str:
     return f"{x:+.0%}".replace("-", "−") if np.isfinite(x) else "–"
 
 
-def round_sentence(wins: dict, pairs: int, shortfall: dict, ess: dict) -> str:
+ROUND_SIZES = (16, 100)
+"""Episodes per iteration of the main study and of the round-size arm."""
+
+
+def round_sentence(
+    wins: dict, pairs: int, shortfall: dict, ess: dict, absolute: dict | None = None
+) -> str:
     """The round-size arm's answer, in words the counts and the mean relative gap carry:
     ``wins[a][metric]``, k = 21 above k = 1 at round size ``a`` (``"16"``, ``"100"``) over
     the ``pairs`` (method, test set) trained at both sizes; ``shortfall[a]``, the mean of
-    (k=21 − k=1) / |k=1| over those pairs and both metrics."""
+    (k=21 − k=1) / |k=1| over those pairs and both metrics; ``absolute[method]``, k = 21's
+    in-range worst 10% at 16 and at 100 episodes (a reading relative to k = 1 says nothing of
+    whether k = 21's own number moved)."""
     if not pairs:
         return (
             "No UOR method has both k = 1 and k = 21 at both round sizes yet: the arm "
@@ -219,7 +234,20 @@ def round_sentence(wins: dict, pairs: int, shortfall: dict, ess: dict) -> str:
             "the larger round narrowed k = 21's shortfall on its own target, but did not reverse it"
         )
     else:
-        reading = "the larger round did not move k = 21 toward its own target"
+        reading = "the larger round did not move k = 21 toward its own target, relative to k = 1"
+    moved = [
+        (method_label(m), a, b)
+        for m, (a, b) in (absolute or {}).items()
+        if np.isfinite(a) and np.isfinite(b)
+    ]
+    if moved:
+        verb = ("rose" if all(b > a for _, a, b in moved)
+                else "fell" if all(b < a for _, a, b in moved) else "moved")  # fmt: skip
+        reading += (
+            f"; in its own terms its in-range worst 10% {verb} at the larger round ("
+            + ", ".join(f"{name} {a:.0f} → {b:.0f}" for name, a, b in moved)
+            + ")"
+        )
     return (
         f"{where}On the {pairs} (method, test set) pairs trained at both round sizes, the k = 21 "
         f"policy beat the k = 1 policy on E_21 in {wins['100']['E21']} and on the worst 10% in "

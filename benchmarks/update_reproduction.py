@@ -198,6 +198,54 @@ def claims_block(report) -> tuple[str, dict[str, str]]:
     }
 
 
+BLIND_HALF = (8, 10, 12)
+"""The seeds that ran after the claims were declared."""
+
+
+def blind_half_sentence(report) -> str:
+    """The claims' verdicts on the trials of :data:`BLIND_HALF` alone (a store of links to
+    them, each normalised by DR-G's runs of those seeds), against the whole study's."""
+    import json
+    import shutil
+    import tempfile
+
+    from robench.report.references import suite_references
+
+    table = report.claims
+    if table.empty:
+        return "No claims yet."
+    refs, _ = suite_references(STORE.parent, STORE.name)
+    manifest = json.loads((STORE / "suite.json").read_text())
+    with tempfile.TemporaryDirectory() as tmp:
+        half = Path(tmp) / STORE.name
+        half.mkdir()
+        keep = {t: spec for t, spec in manifest["trials"].items() if spec.get("seed") in BLIND_HALF}
+        (half / "suite.json").write_text(json.dumps({**manifest, "trials": keep}))
+        for cached in ("references.json",):  # the random policy's returns, not run again
+            if (STORE / cached).exists():
+                shutil.copy(STORE / cached, half / cached)
+        for tid in keep:
+            if (STORE / tid).is_dir():
+                (half / tid).symlink_to(STORE / tid)
+        blind = build_report(Path(tmp), STORE.name, references=refs).claims
+    if blind.empty:
+        return "The blind half has no comparison yet."
+    keys = ["claim", "test_set", "method", "comparator", "role"]
+    whole, half = table.copy(), blind.copy()
+    whole.attrs, half.attrs = {}, {}  # frames of their own, which a join compares
+    both = whole.set_index(keys).join(half.set_index(keys), rsuffix="_blind", how="inner")
+    same = int((both.verdict == both.verdict_blind).sum())
+    same_holm = int((both.verdict_holm == both.verdict_holm_blind).sum())
+    seeds = ", ".join(map(str, BLIND_HALF))
+    return (
+        f"On seeds {seeds} alone (three seeds, the trials that ran after the claims were "
+        f"declared), the {len(blind)} comparisons give {_counts(blind.verdict)}; after Holm, "
+        f"{_counts(blind.verdict_holm)}. {same} of the {len(both)} verdicts are the whole "
+        f"study's, and {same_holm} after Holm. Three seeds carry less than six: a verdict that "
+        "weakens here to inconclusive is no contradiction of the whole study's."
+    )
+
+
 def mended_block(report) -> dict[str, str]:
     """The two statistics mended after the results were seen, each disclosed as such: the
     k effect with each seed grouped on its own beside the declared pooled test, and the rows
@@ -454,6 +502,7 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f["claims"], summary = claims_block(report)
     f.update(summary)
     f.update(mended_block(report))
+    f["claims_blind_half"] = blind_half_sentence(report)
     f["curves"] = curves_block(report)
     f["curves_across"] = curves_across_block(report)
     f["diagnostics"] = strip_heading(diagnostics_markdown(report, level="###"))
@@ -490,7 +539,10 @@ def facts(figures: Path | None = None) -> dict[str, str]:
         if complete
         else "While a study runs, every measured number in the tables below is of the trials "
         "finished so far"
-    ) + "; the paper's values and the learning anchor are the two exceptions named above."
+    ) + (
+        "; the paper's values, the learning anchor and the advantage-rule table's other stores "
+        "are the three exceptions named above."
+    )
     f["status_rerun"] = (
         "All three stores are complete: `robench run suites/reduced.yaml --results "
         "results/reference --dry-run` (and the same for `suites/reduced-round.yaml` and "
