@@ -29,7 +29,7 @@ if [ -n "$changed" ]; then
 fi
 # the store as main has it, when main is ahead (a session merged it and this branch is new)
 if [ -d "$MAIN/$STORE" ]; then
-  mine=$(find "$STORE" -name DONE 2>/dev/null | wc -l)
+  mine=$( (find "$STORE" -name DONE 2>/dev/null || true) | wc -l)
   theirs=$(find "$MAIN/$STORE" -name DONE | wc -l)
   if [ "$theirs" -gt "$mine" ]; then
     rm -rf "$STORE" && mkdir -p "$(dirname "$STORE")" && cp -a "$MAIN/$STORE" "$STORE"
@@ -37,7 +37,7 @@ if [ -d "$MAIN/$STORE" ]; then
   fi
 fi
 if [ -n "${DRY:-}" ]; then
-  echo "ready in $PWD: $(find "$STORE" -name DONE 2>/dev/null | wc -l) trials done"
+  echo "ready in $PWD: $( (find "$STORE" -name DONE 2>/dev/null || true) | wc -l) trials done"
   exit 0
 fi
 test -x .venv/bin/robench || make install
