@@ -104,17 +104,23 @@ MACHINES = {  # what the environment asks for: each a machine (or a setting) of 
 }
 
 
-def _run_tiny(extra: dict[str, str]) -> dict:
+def _fresh(script: str, extra: dict[str, str]) -> subprocess.CompletedProcess:
+    """``script`` in a fresh Python whose environment has none of the pin's variables but
+    ``extra`` (another machine, or another setting, played on this one)."""
     env = {k: v for k, v in os.environ.items() if k not in numeric.PIN_VARIABLES}
     env.update(extra)
-    out = subprocess.run(
-        [sys.executable, "-c", TINY, str(ROOT)],
+    return subprocess.run(
+        [sys.executable, "-c", script, str(ROOT)],
         env=env,
         capture_output=True,
         text=True,
         timeout=300,
         check=False,
     )
+
+
+def _run_tiny(extra: dict[str, str]) -> dict:
+    out = _fresh(TINY, extra)
     assert out.returncode == 0, out.stderr[-2000:]
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -141,11 +147,7 @@ def test_numpy_before_robench_warns_once_and_records_the_truth():
         "import numpy, robench; from robench import numeric; print(numeric.platform_id());"
         "print(numeric.record()['pinned'])"
     )
-    env = {k: v for k, v in os.environ.items() if k not in numeric.PIN_VARIABLES}
-    env["OPENBLAS_CORETYPE"] = "Sandybridge"
-    out = subprocess.run(
-        [sys.executable, "-c", script, str(ROOT)], env=env, capture_output=True, text=True
-    )
+    out = _fresh(script, {"OPENBLAS_CORETYPE": "Sandybridge"})
     assert out.returncode == 0, out.stderr
     plat, pinned = out.stdout.strip().splitlines()
     if numeric.cpu_level() in ("x86-64-v3", "x86-64-v4"):
@@ -158,11 +160,7 @@ def test_the_pin_can_be_turned_off():
         "import sys; sys.path.insert(0, sys.argv[1]); import os, robench;"
         "print(os.environ.get('OPENBLAS_CORETYPE'))"
     )
-    env = {k: v for k, v in os.environ.items() if k not in numeric.PIN_VARIABLES}
-    env["ROBENCH_NUMERIC_PIN"] = "0"
-    out = subprocess.run(
-        [sys.executable, "-c", script, str(ROOT)], env=env, capture_output=True, text=True
-    )
+    out = _fresh(script, {"ROBENCH_NUMERIC_PIN": "0"})
     assert out.stdout.strip() == "None"
 
 
