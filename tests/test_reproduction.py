@@ -239,3 +239,30 @@ def test_the_rule_selection_is_disclosed_with_its_training_curve_check():
     assert int(facts["selection_same"]) <= int(facts["selection_trials"])
     assert "| DB-UOR |" in table and "| DF-UOR |" in table
     assert facts["selection_agree"].startswith(("picks the same rule", "picks another rule"))
+
+
+def test_the_budget_answer_names_each_verdict_that_moved():
+    """The eight-times-budget study's one sentence, by hand on two crafted claims tables: the
+    rows they share, and each whose verdict after Holm differs between the budgets."""
+
+    def table(verdicts):
+        return pd.DataFrame(
+            [
+                {"claim": c, "test_set": "in-range", "method": m, "comparator": "dr-g",
+                 "verdict_holm": v}
+                for (c, m), v in verdicts.items()
+            ]
+        )  # fmt: skip
+
+    early = table({("Table 4", "db-uor"): "contradicted", ("Table 4", "df-uor"): "contradicted",
+                   ("Table 2", "db-uor"): "not supported"})  # fmt: skip
+    late = table({("Table 4", "db-uor"): "inconclusive", ("Table 4", "df-uor"): "contradicted",
+                  ("Table 2", "db-uor"): "not supported",
+                  ("new", "db-uor"): "supported"})  # fmt: skip
+    shared, changed = up.verdict_changes(late, early)
+    assert shared == 3
+    assert changed == ["DB-UOR against DR-G on in-range (Table 4): contradicted → inconclusive"]
+    answer = up.budget_answer(late, early)
+    assert answer.startswith("In 1 of the 3 verdicts after Holm the two studies share, yes:")
+    assert up.budget_answer(early, early).startswith("No: all 3 verdicts")
+    assert "share no comparison" in up.budget_answer(table({("x", "db-uor"): "supported"}), early)
