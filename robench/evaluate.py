@@ -11,7 +11,7 @@ table of returns that :func:`evaluate` produces.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pandas as pd
@@ -80,7 +80,7 @@ def _episode_seeds(seed: int, n_params: int, episodes: int) -> list[int]:
 
 
 def evaluate(
-    policy: Policy,
+    policy: Policy | Callable[[np.ndarray], np.ndarray],
     task,
     params_list: Sequence[dict[str, float]],
     episodes: int = 1,
@@ -89,11 +89,15 @@ def evaluate(
     *,
     deterministic: bool = True,
     stepping: str = "batched",
+    reset_seeds: Sequence[int] | None = None,
 ) -> pd.DataFrame:
     """Run the policy on every test environment.
 
     Args:
-        policy: The policy.
+        policy: The policy: a robench :class:`Policy`, or any callable from raw observations
+            ``(n, obs_dim)`` to actions ``(n, act_dim)`` (:class:`robench.agents.Agent`'s
+            ``runner``: a policy of another library), which acts as it chooses
+            (``deterministic`` is then its own affair).
         task: The task the params belong to.
         params_list: The test environments.
         episodes: Episodes per environment (each from its own initial state).
@@ -104,6 +108,10 @@ def evaluate(
             which fixes the order in which episodes draw it).
         stepping: ``batched`` (the task's batched stepper, equal to Gymnasium's ``step``) or
             ``gym`` (see :mod:`robench.stepping`).
+        reset_seeds: The reset seed of each episode, environment by environment (``episodes``
+            per environment); None: from ``seed`` and the indices. Giving every environment
+            the same seeds is common random numbers: candidates then differ by their
+            parameters alone (:mod:`robench.worst_case`).
 
     Returns:
         One row per episode: ``param_index``, ``episode``, one column per parameter,
@@ -114,15 +122,21 @@ def evaluate(
     plan = [p for p in params_list for _ in range(episodes)]
     stepper = make_stepper(task, max(1, min(num_envs, len(plan))), stepping)
     try:
+        own = isinstance(policy, Policy)
         batch = collect(
             stepper,
-            policy,
+            policy if own else None,
             plan,
             task.max_episode_steps,
-            rng=None if deterministic else np.random.default_rng([seed, 0xAC7]),
-            reset_seeds=_episode_seeds(seed, len(params_list), episodes),
-            deterministic=deterministic,
+            rng=None if deterministic or not own else np.random.default_rng([seed, 0xAC7]),
+            reset_seeds=(
+                _episode_seeds(seed, len(params_list), episodes)
+                if reset_seeds is None
+                else [int(s) for s in reset_seeds]
+            ),
+            deterministic=deterministic or not own,
             record=False,
+            actions=None if own else lambda ids, raw: policy(raw),
         )
     finally:
         stepper.close()
@@ -237,7 +251,7 @@ def random_policy_returns(
     high = np.asarray(stepper.action_space.high, dtype=np.float64)
     streams: dict[int, np.random.Generator] = {}
 
-    def uniform(episode_ids: np.ndarray) -> np.ndarray:
+    def uniform(episode_ids: np.ndarray, raw: np.ndarray) -> np.ndarray:
         out = []
         for e in episode_ids.tolist():
             if e not in streams:

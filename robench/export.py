@@ -3,8 +3,12 @@
 The network maps one to one onto SB3's ``MlpPolicy`` with ``net_arch=dict(pi=h, vf=h)``; the
 observation normalisation (and its clipping) becomes the policy's features extractor,
 :class:`NormalizedObservation`, so ``PPO.load(path).predict(obs, deterministic=True)`` gives
-robench's action for a raw observation. Loading the zip needs robench importable (SB3 pickles
-the extractor class by reference).
+robench's action for a raw observation.
+
+The zip needs ``stable_baselines3`` and torch to load, and no robench: the extractor's module
+(:mod:`robench.sb3_features`, which imports nothing of robench) is pickled into it by value.
+Like every SB3 zip that holds pickled code, it loads under the Python minor version that
+wrote it (3.11 here); another one needs SB3's ``custom_objects``.
 """
 
 from __future__ import annotations
@@ -14,27 +18,11 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from robench.ppo.policy import Policy
+from robench.sb3_features import NormalizedObservation
 
 __all__ = ["NormalizedObservation", "to_sb3"]
-
-
-class NormalizedObservation(BaseFeaturesExtractor):
-    """``clip((obs − mean) / std, ±clip)`` as an SB3 features extractor."""
-
-    def __init__(
-        self, observation_space: gym.spaces.Box, mean: list, std: list, clip: float
-    ) -> None:
-        super().__init__(observation_space, features_dim=int(np.prod(observation_space.shape)))
-        self.register_buffer("mean", torch.as_tensor(mean, dtype=torch.float32))
-        self.register_buffer("std", torch.as_tensor(std, dtype=torch.float32))
-        self.clip = float(clip)
-
-    def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        x = observations.flatten(1)
-        return torch.clamp((x - self.mean) / self.std, -self.clip, self.clip)
 
 
 class _SpacesOnly(gym.Env):
@@ -97,5 +85,14 @@ def to_sb3(policy: Policy, path: str | Path) -> Path:
     put(sb.value_net, "value")
     sb.log_std.data = torch.as_tensor(p["log_std"].copy(), dtype=torch.float32)
     path = Path(path)
-    model.save(path)
+    import cloudpickle
+
+    from robench import sb3_features
+
+    # by value: the zip carries the extractor's code, so that loading it needs no robench
+    cloudpickle.register_pickle_by_value(sb3_features)
+    try:
+        model.save(path)
+    finally:
+        cloudpickle.unregister_pickle_by_value(sb3_features)
     return path if path.suffix else path.with_suffix(".zip")  # as SB3 names it

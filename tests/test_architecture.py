@@ -143,7 +143,9 @@ def test_help_lists_the_commands_in_their_order():
     from robench.cli import app
 
     names = [c.name for c in app.registered_commands]
-    assert names == ["list", "train", "export", "check", "run", "report", "tensorboard", "tune"]
+    assert names == [
+        "list", "train", "export", "check", "run", "report", "tensorboard", "evaluate", "tune"
+    ]  # fmt: skip
 
 
 def _picture_boxes() -> dict[str, set[str]]:

@@ -150,7 +150,7 @@ def test_an_actions_callable_equals_the_reference():
         noise = np.random.default_rng(9)
         act = stepper.action_space
 
-        def actions(ids, noise=noise, act=act):
+        def actions(ids, raw=None, noise=noise, act=act):  # the reference passes no raw
             return noise.uniform(act.low, act.high, (len(ids), act.shape[0]))
 
         out.append(

@@ -89,7 +89,11 @@ def export_command(
     sb3: Path = typer.Option(..., "--sb3", help="Write a Stable-Baselines3 PPO zip here."),
 ) -> None:
     """Export a policy to Stable-Baselines3. Then `PPO.load(OUT).predict(obs,
-    deterministic=True)` equals robench's action (observation normalisation included)."""
+    deterministic=True)` equals robench's action (observation normalisation included).
+
+    The zip needs stable_baselines3 and torch to load, not robench: the normaliser's code
+    travels in it. Like any SB3 zip with pickled code, it loads under the Python minor
+    version that wrote it (another one needs SB3's custom_objects)."""
     from robench.cli.app import check_folder
     from robench.export import to_sb3
     from robench.ppo.policy import Policy

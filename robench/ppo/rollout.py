@@ -74,7 +74,7 @@ def collect(
     min_steps: int = 0,
     deterministic: bool = False,
     record: bool = True,
-    actions: Callable[[np.ndarray], np.ndarray] | None = None,
+    actions: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> Batch:
     """Run planned episodes to completion and return their samples.
 
@@ -97,9 +97,10 @@ def collect(
         record: Keep the samples for an update; when False only episode returns and lengths are
             kept (evaluation), and the sample arrays are empty.
         actions: Acts instead of ``policy`` (which may then be None): receives the ``(n,)``
-            plan indices of the active episodes, returns their ``(n, act_dim)`` actions, clipped
-            to the action box like the policy's. Evaluation only (``record`` False): the random
-            policy of the normalised scores runs on this very loop.
+            plan indices of the active episodes and their ``(n, obs_dim)`` raw observations,
+            returns their ``(n, act_dim)`` actions, clipped to the action box like the
+            policy's. Evaluation only (``record`` False): the random policy of the normalised
+            scores and any policy from another library run on this very loop.
 
     Returns:
         The :class:`Batch`, episodes in plan order.
@@ -162,7 +163,7 @@ def collect(
         raw = current_obs.copy() if full else current_obs[active]
         ids = slot_episode.copy() if full else slot_episode[active]
         if actions is not None:
-            x = a = actions(ids)
+            x = a = actions(ids, raw)
         else:
             x = normalize(raw)
             mean = actor_mean(x)

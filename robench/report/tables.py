@@ -288,11 +288,18 @@ def trial_scores(
 
 
 def _returns_by_test_set(path: Path) -> dict[str, np.ndarray]:
-    """A trial's test returns per test set (an eval.csv without ``test_set``: in-range)."""
+    """A trial's test returns per test set (an eval.csv without ``test_set``: in-range), and
+    the sets evaluated after training (``robench evaluate``) with the trial's own protocol."""
     ev = pd.read_csv(path)
     if "test_set" not in ev:
-        return {IN_RANGE: ev["return"].to_numpy()}
-    return {str(name): g["return"].to_numpy() for name, g in ev.groupby("test_set", sort=False)}
+        out = {IN_RANGE: ev["return"].to_numpy()}
+    else:
+        out = {str(n): g["return"].to_numpy() for n, g in ev.groupby("test_set", sort=False)}
+    from robench.scoring import later_test_sets
+
+    for name, frame in later_test_sets(path.parent).items():
+        out.setdefault(name, frame["return"].to_numpy())
+    return out
 
 
 def _select_k(available: list[float], wanted: float) -> float:
