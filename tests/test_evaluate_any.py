@@ -52,7 +52,7 @@ def _invoke(*args: str):
 
 
 def test_a_reevaluation_of_a_trials_own_set_equals_its_eval_csv(store):
-    root, trials = store
+    _root, trials = store
     trial = trial_of(trials[0])
     agent = load_agent(trials[0]).bind(trial.task)
     from robench.scoring import trial_test_set
@@ -110,7 +110,7 @@ def test_a_new_test_set_of_a_task_scores_the_stored_policies(store, monkeypatch)
 
     from robench.params import Box, Uniform
 
-    root, trials = store
+    _root, trials = store
     task_cls = type(robench.make_task("inverted-pendulum"))
     declared = task_cls.test_sets
 
@@ -127,7 +127,7 @@ def test_a_new_test_set_of_a_task_scores_the_stored_policies(store, monkeypatch)
 
 
 def test_an_exported_policy_scores_as_the_trial(store, tmp_path):
-    root, trials = store
+    _root, trials = store
     a = _invoke(str(trials[0] / "policy.npz"), "-t", "inverted-pendulum", "--format", "json",
                 "--stochastic", "--size", "6")  # fmt: skip
     assert a.exit_code == 0, a.output
@@ -172,7 +172,7 @@ def test_a_callable_and_an_sb3_zip_trained_by_sb3(tmp_path):
     ],
 )
 def test_a_policy_that_does_not_fit_is_refused_in_one_line(store, args, message):
-    root, trials = store
+    _root, trials = store
     result = _invoke(str(trials[0] / "policy.npz"), *args)
     assert result.exit_code == 2, result.output
     assert message in result.output and len(result.output.strip().splitlines()) == 1
@@ -187,7 +187,7 @@ def test_a_callable_that_returns_the_wrong_shape_is_refused(tmp_path):
 
 
 def test_candidates_share_their_episodes(store):
-    root, trials = store
+    _root, trials = store
     trial = trial_of(trials[0])
     agent = load_agent(trials[0]).bind(trial.task)
     p = trial.task.space.center()
@@ -199,7 +199,7 @@ def test_candidates_share_their_episodes(store):
 
 
 def test_the_search_finds_no_better_than_the_test_sets_worst(store):
-    root, trials = store
+    _root, trials = store
     trial = trial_of(trials[1])
     task = trial.task
     agent = load_agent(trials[1]).bind(task)
@@ -221,7 +221,7 @@ def test_the_search_finds_no_better_than_the_test_sets_worst(store):
 
 
 def test_the_cli_reports_the_worst_case_and_draws_it(store, tmp_path):
-    root, trials = store
+    _root, trials = store
     png = tmp_path / "w.png"
     result = _invoke(str(trials[0]), "--mesh", "3", "--search", "8", "--fresh", "2",
                      "--figure", str(png))  # fmt: skip
@@ -239,7 +239,7 @@ def test_the_exported_zip_loads_where_robench_is_not(store, tmp_path):
     pytest.importorskip("stable_baselines3")
     from robench.ppo.policy import Policy
 
-    root, trials = store
+    _root, trials = store
     zip_path = tmp_path / "p.zip"
     result = CliRunner().invoke(app, ["export", str(trials[0] / "policy.npz"), "--sb3",
                                       str(zip_path)])  # fmt: skip
@@ -264,3 +264,24 @@ def test_the_exported_zip_loads_where_robench_is_not(store, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     ours = Policy.load(trials[0] / "policy.npz").act(obs)
     np.testing.assert_allclose(np.load(tmp_path / "act.npy"), ours, rtol=1e-4, atol=1e-4)
+
+
+def test_a_store_on_two_processes_and_the_reports_worst_case_table(store):
+    root, trials = store
+    result = _invoke(str(root), "--mesh", "3", "--fresh", "2", "--workers", "2")
+    assert result.exit_code == 0, result.output
+    assert "2/2" in result.output  # a line per trial in a pipe, on stderr
+    report = CliRunner().invoke(app, ["report", "--results", str(root), "--suite", "later"])
+    assert report.exit_code == 0, report.output
+    assert "Worst case found" in report.output
+    from robench.report.build import build_report
+    from robench.report.worst_cases import worst_case_table
+
+    table = worst_case_table(build_report(root, "later"))
+    mesh = table[table.how == "mesh"].iloc[0]
+    fresh = [json.loads((d / "run.json").read_text())["result"]["fresh_mean"]
+             for t in trials for d in (t / EVALUATIONS).iterdir()
+             if json.loads((d / "run.json").read_text()).get("definition", {}).get("how")
+             == "mesh"]  # fmt: skip
+    assert mesh.n == 2 and mesh.fresh == pytest.approx(np.mean(fresh))
+    assert mesh.lo <= mesh.fresh <= mesh.hi

@@ -255,6 +255,13 @@ def render_rich(report: Report, console, with_paper: bool = False, full: bool = 
         from robench.report.claims_render import print_claims
 
         print_claims(report, console, full)
+    from robench.report.worst_cases import WORST_EXPLANATION, worst_case_table, worst_rows
+
+    worst = worst_case_table(report)
+    if not worst.empty:
+        header, body = worst_rows(worst)
+        print_fitted(console, header, body, "Worst case found", keys=3,
+                     caption=WORST_EXPLANATION)  # fmt: skip
     if full and not report.diagnostics.empty:
         header, body = _diagnostic_rows(report)
         print_fitted(
@@ -603,6 +610,11 @@ def render_markdown(report: Report, with_paper: bool = False, figures: list[str]
     claims = claims_markdown(report)
     if claims:
         out += ["", claims]
+    from robench.report.worst_cases import worst_markdown
+
+    worst = worst_markdown(report)
+    if worst:
+        out += ["", worst]
     diagnostics = diagnostics_markdown(report)
     if diagnostics:
         out += ["", diagnostics]
