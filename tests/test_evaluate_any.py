@@ -285,3 +285,32 @@ def test_a_store_on_two_processes_and_the_reports_worst_case_table(store):
              == "mesh"]  # fmt: skip
     assert mesh.n == 2 and mesh.fresh == pytest.approx(np.mean(fresh))
     assert mesh.lo <= mesh.fresh <= mesh.hi
+
+
+def test_a_video_of_the_worst_parameters_or_what_to_install(store, tmp_path, monkeypatch):
+    import os
+
+    _root, trials = store
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+
+    class Failed:
+        returncode = 1
+
+    with monkeypatch.context() as m:  # a machine with neither EGL nor OSMesa
+        m.setattr(subprocess, "run", lambda *a, **k: Failed())
+        result = _invoke(str(trials[0]), "--mesh", "2", "--video", str(tmp_path / "v.gif"))
+    assert result.exit_code == 2 and "apt install libegl1" in result.output
+    # a fresh process, as a user runs it: MuJoCo not imported before the back end is chosen
+    path = tmp_path / "v.gif"
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    done = subprocess.run(
+        [str(Path(sys.executable).with_name("robench")), "evaluate", str(trials[0]), "--mesh",
+         "2", "--fresh", "1", "--video", str(path)],
+        capture_output=True, text=True, timeout=300, env=env,
+    )  # fmt: skip
+    if done.returncode == 2 and "no offscreen OpenGL" in done.stderr:
+        pytest.skip("no offscreen OpenGL on this machine")
+    assert done.returncode == 0, done.stderr[-2000:]
+    from PIL import Image
+
+    assert Image.open(path).n_frames > 1 and "one episode at" in done.stderr

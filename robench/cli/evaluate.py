@@ -81,6 +81,18 @@ def evaluate_command(
         help="A PNG of the return over the box with the worst point found (one policy, a "
         "two-parameter task, --mesh).",
     ),
+    video: Path | None = typer.Option(
+        None,
+        "--video",
+        help="A GIF of one episode (one policy, the mean action), rendered offscreen by "
+        "MuJoCo: EGL (Debian: libegl1) or OSMesa (libosmesa6).",
+    ),
+    video_at: str = typer.Option(
+        "worst",
+        "--video-at",
+        help="The video's parameters: worst (the worst found by --search, else --mesh) or "
+        "name=value pairs separated by commas.",
+    ),
     workers: int = typer.Option(
         0, "--workers", "-w", help="Processes for many trials (0: every core)."
     ),
@@ -120,15 +132,30 @@ def evaluate_command(
         ks=_floats("--k", ks), cvar=cvar, mesh=mesh, search=search, sampler=sampler,
         worst_episodes=worst_episodes, fresh=fresh, worst_seed=worst_seed,
     )  # fmt: skip
+    if video is not None:
+        if video.suffix.lower() != ".gif":
+            fail(f"--video {video}: name a .gif file")
+        if video_at == "worst" and not (mesh or search):
+            fail("--video: the worst parameters need --mesh or --search, or give --video-at "
+                 "name=value,...")  # fmt: skip
+        from robench.video import VideoError, offscreen_backend
+
+        try:
+            offscreen_backend()  # before anything imports MuJoCo, which reads its choice once
+        except VideoError as exc:
+            fail(f"--video: {exc}")
     trials, others = _sources(policies)
     if others and task is None:
         fail(f"{others[0]}: not a trial, so name its task with --task (`robench list tasks`)")
-    if figure is not None and len(trials) + len(others) != 1:
-        fail("--figure: one policy at a time")
+    for flag, given in (("--figure", figure), ("--video", video)):
+        if given is not None and len(trials) + len(others) != 1:
+            fail(f"{flag}: one policy at a time")
     results = _score(trials, others, task, options, workers or os.cpu_count() or 1, fmt,
                      algo, vecnormalize)  # fmt: skip
     if figure is not None:
         _figure(results[0], figure)
+    if video is not None and "error" not in results[0]:
+        _video(results[0], trials, others, task, video, video_at, algo, vecnormalize)
     _print(results, options, fmt)
     if any("error" in r for r in results):
         raise typer.Exit(1)
@@ -301,3 +328,32 @@ def _figure(result: dict, path: Path) -> None:
     except OSError as exc:
         fail(f"--figure {path}: cannot write it ({exc.strerror or exc})")
     err_console.print(f"wrote {written}", highlight=False)
+
+
+def _video(result: dict, trials, others, task_name, path: Path, at: str, algo, vecnormalize):
+    from robench.agents import AgentError, load_agent
+    from robench.api import make_task
+    from robench.video import VideoError, record_episode
+
+    task = make_task(result["task"].rsplit("-v", 1)[0])
+    if at == "worst":
+        worst = result["worst"].get("search") or result["worst"]["mesh"]
+        params = worst["params"]
+    else:
+        try:
+            params = {k.strip(): float(v) for k, v in (x.split("=") for x in at.split(","))}
+        except ValueError:
+            fail(f"--video-at {at}: worst, or name=value pairs like density=1200,friction=0.5")
+        unknown = sorted(set(params) - set(task.space.names))
+        if unknown or set(params) != set(task.space.names):
+            fail(f"--video-at {at}: give every parameter of {task.name}: "
+                 f"{', '.join(task.space.names)}")  # fmt: skip
+    source = trials[0] if trials else others[0]
+    try:
+        agent = load_agent(source, algo=algo, vecnormalize=vecnormalize).bind(task)
+        shot = record_episode(agent, task, params, path)
+    except (AgentError, VideoError) as exc:
+        fail(str(exc))
+    where = ", ".join(f"{k} {v:.4g}" for k, v in params.items())
+    said = f"one episode at {where}, return {shot['return']:.0f} in {shot['length']} steps"
+    err_console.print(f"wrote {shot['path']}: {said}", highlight=False)
