@@ -310,10 +310,14 @@ def _print(results: list[dict], options, fmt: str) -> None:
         for row in worst:
             at = ", ".join(f"{k.removeprefix('param_')} {v:.4g}" for k, v in row.items()
                            if k.startswith("param_"))  # fmt: skip
-            table.add_row(row["policy"], row["how"], f"{row['worst']:.0f}",
+            how = row["how"] + ("*" if row["found_by"] == "test set" else "")
+            table.add_row(row["policy"], how, f"{row['worst']:.0f}",
                           f"{row['fresh_mean']:.0f} ± {row['fresh_sd']:.0f}", at,
                           f"{row['in_range_worst10']:.0f}")  # fmt: skip
         console.print(table)
+        if any(row["found_by"] == "test set" for row in worst):
+            console.print("* the in-range test set's worst environment: the search found "
+                          "none worse", highlight=False)  # fmt: skip
 
 
 def _figure(result: dict, path: Path) -> None:
