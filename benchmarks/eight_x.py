@@ -1,7 +1,9 @@
 """The reproduction page's section on the eight-times-budget study (suites/budget-8x.yaml):
 its state while it runs and, once every trial has finished, its claims, the gap to DR-G along
 the held-out curve per task and the one-sentence answer: does the verdict change with the
-budget? (``benchmarks/update_reproduction.py`` renders the page.)"""
+budget? And the worst case over the box of every trial, a descriptive section beside it
+(``python benchmarks/eight_x.py worst`` evaluates the finished trials; resumable).
+(``benchmarks/update_reproduction.py`` renders the page.)"""
 
 from __future__ import annotations
 
@@ -20,6 +22,12 @@ from robench.report.learning_curves import plot_gap_curves
 ROOT = Path(__file__).resolve().parent.parent
 EIGHT_X_STORE = ROOT / "results" / "reference" / "budget-8x"
 EIGHT_X_SUITE = ROOT / "suites" / "budget-8x.yaml"
+WORST_PROTOCOL = ("--mesh", "10", "--search", "200", "--sampler", "cmaes",
+                  "--worst-episodes", "1", "--fresh", "10", "--worst-seed", "0")  # fmt: skip
+"""The worst case over the box of every trial, fixed before the first was evaluated: the
+minimum over a 10 × 10 mesh of the box, and 200 episodes of CMA-ES from the in-range test
+set's worst environment, each on common random numbers and re-run on 10 fresh episodes;
+every trial's own action rule (the study samples its actions)."""
 
 
 def verdict_changes(late: pd.DataFrame, early: pd.DataFrame) -> tuple[int, list[str]]:
@@ -60,7 +68,8 @@ def eight_x_block(main_report, figures: Path | None) -> tuple[str, dict[str, str
     """The eight-times-budget study: its state while it runs; once every trial has finished,
     its claims, the gap to DR-G along the held-out curve per task, and the answer. Its claims
     are judged only then, as they were declared."""
-    facts = {"eight_x_answer": "No answer yet: the study is running."}
+    facts = {"eight_x_answer": "No answer yet: the study is running.",
+             "eight_x_worst": "Not yet: the study is running."}  # fmt: skip
     planned = planned_trials(EIGHT_X_SUITE) if EIGHT_X_SUITE.exists() else 0
     if not EIGHT_X_STORE.is_dir():
         return f"Not started: 0 of {planned} trials done.", facts
@@ -97,7 +106,54 @@ def eight_x_block(main_report, figures: Path | None) -> tuple[str, dict[str, str
             parts += [f"![gap to DR-G along the held-out curve, {task_label(task)}]"
                       f"(reproduction/{name})", ""]  # fmt: skip
     facts["eight_x_answer"] = budget_answer(report.claims, main_report.claims)
+    facts["eight_x_worst"] = worst_block(report, planned)
     return "\n".join(parts).strip(), facts
+
+
+def worst_block(report, planned: int) -> str:
+    """The worst case over the box (:data:`WORST_PROTOCOL`) of every trial: per task and
+    method, the worst found, re-run, beside the in-range worst 10%; which method's worst is
+    least bad. Shown once every trial has been evaluated."""
+    from robench.report.worst_cases import worst_case_table, worst_rows
+
+    table = worst_case_table(report)
+    evaluated = int(table["n"].sum() // 2) if not table.empty else 0  # two estimates a trial
+    if table.empty or evaluated < planned:
+        return (f"{evaluated} of {planned} trials evaluated so far "
+                "(`python benchmarks/eight_x.py worst`); shown once every trial is.")  # fmt: skip
+    header, body = worst_rows(table)
+    lines = [md_table(header, body), ""]
+    for task in report.tasks:
+        search = table[(table.task == task) & (table.how == "search")]
+        best = search.loc[search["fresh"].idxmax()]
+        ratio = (search["fresh"] / search["worst10"]).agg(["min", "max"])
+        lines.append(
+            f"{task_label(task)}: {method_label(best.method)}"
+            f"{'' if pd.isna(best.train_k) else f' (k = {best.train_k:g})'}'s worst case is "
+            f"the least bad ({best.fresh:.0f}). The worst found, re-run, is "
+            f"{ratio['min']:.2f} to {ratio['max']:.2f} times the in-range worst 10%."
+        )
+    return "\n".join(lines).strip()
+
+
+def worst_command(workers: int = 1) -> list[str]:
+    """`robench evaluate` of the whole store with :data:`WORST_PROTOCOL`."""
+    import sys
+
+    robench_bin = str(Path(sys.executable).with_name("robench"))
+    return [robench_bin, "evaluate", str(EIGHT_X_STORE), *WORST_PROTOCOL,
+            "--workers", str(workers), "--format", "csv"]  # fmt: skip
+
+
+if __name__ == "__main__":
+    import argparse
+    import subprocess
+
+    parser = argparse.ArgumentParser(description="The worst case of every finished trial.")
+    parser.add_argument("step", choices=["worst"])
+    parser.add_argument("--workers", type=int, default=1)
+    args = parser.parse_args()
+    raise SystemExit(subprocess.run(worst_command(args.workers), check=False).returncode)
 
 
 def planned_trials(suite_file: Path) -> int:
