@@ -319,3 +319,43 @@ def resolve(
     return Trial(
         spec, task, method, ppo, spec.evaluation, spec.budget, versions, resolved, trial_id
     )
+
+
+SETTING_SCOPES = ("ppo", "method")
+"""What ``robench train --set SCOPE.KEY=VALUE`` may set: a field of the PPO config, or of the
+method's config (``k`` among them for a UOR method)."""
+
+
+def settings_from_pairs(pairs: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``["ppo.ent_coef=0.01", "method.k=21"]`` as ``(ppo, method_config)`` overrides, each
+    value read as YAML reads it (``0.01`` a number, ``true`` a flag, ``[64, 64]`` a list).
+    The fields themselves are checked where the spec resolves, with the config's
+    did-you-mean.
+
+    Raises:
+        ValueError: a pair that is not ``SCOPE.KEY=VALUE``, a scope other than ppo and method,
+            or a key given twice; the message names the pair.
+    """
+    import yaml
+
+    ppo: dict[str, Any] = {}
+    method: dict[str, Any] = {}
+    for pair in pairs:
+        key, eq, text = pair.partition("=")
+        scope, dot, name = key.strip().partition(".")
+        if not eq or not dot or not name:
+            raise ValueError(f"--set {pair}: write SCOPE.KEY=VALUE, e.g. ppo.ent_coef=0.01")
+        if scope not in SETTING_SCOPES:
+            raise ValueError(
+                f"--set {pair}: {scope!r} is not a config; set ppo.KEY or method.KEY "
+                "(`robench list methods` shows each method's settings)"
+            )
+        try:
+            value = yaml.safe_load(text) if text.strip() else None
+        except yaml.YAMLError:
+            value = text
+        target = ppo if scope == "ppo" else method
+        if name in target:
+            raise ValueError(f"--set {pair}: {scope}.{name} is set twice")
+        target[name] = value
+    return ppo, method

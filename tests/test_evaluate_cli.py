@@ -137,3 +137,34 @@ def test_repeated_only_options_add_up(tmp_path):
         assert "hopper" in result.output and "inverted-pendulum" in result.output
         assert "dr-u" not in result.output  # the method filter applies to both
     assert not any(tmp_path.iterdir())  # a dry run writes nothing
+
+
+def test_cli_train_sets_any_typed_knob_and_records_it(tmp_path):
+    out = tmp_path / "t"
+    args = ["train", "-m", "dr-u", "-t", "inverted-pendulum", "--steps", "400", "--out",
+            str(out), "--test-size", "3", "--grid-cells", "0", "--set", "ppo.ent_coef=0.01",
+            "--set", "ppo.steps_per_iteration=200",
+            "--set", "method.episodes_per_round=2"]  # fmt: skip
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    spec = json.loads((out / "trial.json").read_text())["spec"]
+    assert spec["ppo"]["ent_coef"] == 0.01 and spec["ppo"]["steps_per_iteration"] == 200
+    assert spec["method_config"]["episodes_per_round"] == 2
+
+
+@pytest.mark.parametrize(
+    "setting,message",
+    [
+        ("ppo.ent_cof=0.01", "did you mean 'ent_coef'"),
+        ("ppo.ent_coef=abc", "--set ppo.ent_coef: must be a number, got 'abc'"),
+        ("foo.x=1", "'foo' is not a config; set ppo.KEY or method.KEY"),
+        ("ppo.ent_coef", "write SCOPE.KEY=VALUE"),
+        ("method.episodes_per_rond=3", "did you mean 'episodes_per_round'"),
+    ],
+)
+def test_cli_train_refuses_a_bad_setting_in_one_line(tmp_path, setting, message):
+    args = ["train", "-m", "dr-u", "-t", "inverted-pendulum", "--steps", "100", "--out",
+            str(tmp_path / "x"), "--set", setting]  # fmt: skip
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2 and message in result.output, result.output
+    assert len(result.output.strip().splitlines()) == 1 and not (tmp_path / "x").exists()

@@ -36,6 +36,13 @@ def train_command(
     ),
     grid_cells: int = typer.Option(10, help="Heat-map cells per parameter (0: no grid)."),
     grid_per_cell: int = typer.Option(2, help="Test environments per heat-map cell."),
+    settings: list[str] = typer.Option(
+        [],
+        "--set",
+        help="Set one typed knob, SCOPE.KEY=VALUE: ppo.ent_coef=0.01, "
+        "ppo.hidden_sizes=[128,128], method.episodes_per_round=16 (repeat for more). It is "
+        "checked, and recorded in the trial's spec.",
+    ),
 ) -> None:
     """Train one trial end to end and write its files into OUT. It trains, evaluates on the
     test sets and the heat-map grid, and writes policy.npz, curve.csv, eval.csv, grid.csv and
@@ -46,7 +53,15 @@ def train_command(
 
     if steps <= 0:  # before the spec, whose message would name the suite's key, not the flag
         fail(f"--steps: must be a whole number > 0, got {steps}")
-    method_config: dict = {}
+    from robench._typing import FieldError
+    from robench.spec import settings_from_pairs
+
+    try:
+        ppo, method_config = settings_from_pairs(settings)
+    except ValueError as exc:
+        fail(str(exc))
+    if k is not None and "k" in method_config:
+        fail("--k and --set method.k: give k once")
     if k is not None:
         if make_method(method).k is None:
             fail(f"--k: method {method!r} has no preference degree (UOR methods take k)")
@@ -58,9 +73,14 @@ def train_command(
             grid_per_cell=grid_per_cell,
             test_sets=tuple(n.strip() for n in test_sets.split(",")),
         )
-        trial = resolve(
-            TrialSpec(method, task, seed, steps, method_config=method_config, evaluation=evaluation)
+        spec = TrialSpec(
+            method, task, seed, steps, method_config=method_config, ppo=ppo, evaluation=evaluation
         )
+        trial = resolve(spec)
+    except FieldError as exc:  # a value of a knob: name the --set that gave it
+        name = exc.field.split(".")[0]
+        scope = "ppo" if name in ppo else "method" if name in method_config else None
+        fail(f"--set {scope}.{exc.field}: {exc.problem}" if scope else str(exc))
     except ValueError as exc:
         fail(str(exc))
     check_folder("--out", out)
