@@ -38,7 +38,7 @@ _LAZY = {
     "make_task": "robench.api",
     "list_tasks": "robench.api",
     "metrics": "robench.metrics",
-    "aggregate": "robench.aggregate",
+    "aggregate": "robench.stats.aggregate",
     "testing": "robench.testing",
     "params": "robench.params",
     "registry": "robench.registry",
@@ -47,7 +47,7 @@ _LAZY = {
 __all__ = sorted([*_LAZY, "__version__"])
 
 if TYPE_CHECKING:
-    from robench import aggregate, metrics, params, registry, testing
+    from robench import metrics, params, registry, testing
     from robench.api import list_tasks, make_task
     from robench.method import Method, MethodConfig, make_method
     from robench.params import (
@@ -61,6 +61,7 @@ if TYPE_CHECKING:
     )
     from robench.ppo.config import PPOConfig
     from robench.ppo.policy import Policy
+    from robench.stats import aggregate
     from robench.study.suite import load_suite
     from robench.task import Task
     from robench.trial import TrialSpec, run_trial
@@ -69,7 +70,8 @@ if TYPE_CHECKING:
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         module = importlib.import_module(_LAZY[name])
-        value = module if module.__name__ == f"robench.{name}" else getattr(module, name)
+        # a module under its own name (robench.metrics, robench.stats.aggregate), else a name in it
+        value = module if module.__name__.rsplit(".", 1)[-1] == name else getattr(module, name)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'robench' has no attribute {name!r}")

@@ -95,7 +95,7 @@ def evaluate(
 
     Args:
         policy: The policy: a robench :class:`Policy`, or any callable from raw observations
-            ``(n, obs_dim)`` to actions ``(n, act_dim)`` (:class:`robench.agents.Agent`'s
+            ``(n, obs_dim)`` to actions ``(n, act_dim)`` (:class:`robench.study.agents.Agent`'s
             ``runner``: a policy of another library), which acts as it chooses
             (``deterministic`` is then its own affair).
         task: The task the params belong to.
@@ -111,7 +111,7 @@ def evaluate(
         reset_seeds: The reset seed of each episode, environment by environment (``episodes``
             per environment); None: from ``seed`` and the indices. Giving every environment
             the same seeds is common random numbers: candidates then differ by their
-            parameters alone (:mod:`robench.worst_case`).
+            parameters alone (:mod:`robench.study.worst_case`).
 
     Returns:
         One row per episode: ``param_index``, ``episode``, one column per parameter,

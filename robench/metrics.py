@@ -193,7 +193,7 @@ def iqm(x: np.ndarray) -> float:
     Returns:
         The mean after cutting ``int(0.25 * n)`` values from each end: whole values, as scipy
         and rliable do, so n = 10 averages the middle 6 (not 5 with half weights at the ends).
-        Across tasks with unequal run counts, see :func:`robench.aggregate.aggregate_iqm`.
+        Across tasks with unequal run counts, see :func:`robench.stats.aggregate.aggregate_iqm`.
     """
     v = np.sort(np.asarray(x, dtype=float).reshape(-1))
     if v.size == 0:

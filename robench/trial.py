@@ -120,7 +120,7 @@ _SOURCE_HASH: list[str] = []
 # out of the source hash, so that a change to them keeps every running trial's checkpoint. Every
 # module of the core is in it, with no hand-kept list to forget one (issue 36: the list left out
 # five); tests/test_architecture.py checks that the hash covers exactly the core's modules.
-LAYERS_ABOVE_CORE = frozenset({"study", "report", "cli"})
+LAYERS_ABOVE_CORE = frozenset({"stats", "study", "report", "cli"})
 
 
 def source_hash() -> str:

@@ -1,4 +1,4 @@
-"""Aggregate statistics across tasks (robench.aggregate, issue 15): every number by hand, the
+"""Aggregate statistics across tasks (robench.stats.aggregate, issue 15): every number by hand, the
 bootstrap against its exact distribution, and the figures that draw them."""
 
 import itertools
@@ -12,13 +12,13 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from robench import aggregate as ag
 from robench import metrics
 from robench.report.plots import (
     plot_aggregate_intervals,
     plot_performance_profile,
     plot_probability_of_improvement,
 )
+from robench.stats import aggregate as ag
 
 ROOT = Path(__file__).resolve().parents[1]
 GUIDE = ROOT / "docs" / "aggregate.md"

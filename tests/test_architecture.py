@@ -23,7 +23,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "robench"
 DOC = ROOT / "docs" / "architecture.md"
-LAYERS = {"core": 0, "study": 1, "report": 2, "cli": 3}
+LAYERS = {"core": 0, "stats": 0.5, "study": 1, "report": 2, "cli": 3}
 FACE = 1.5  # robench/__init__.py: above the study layer it names, below the report
 MAX_LINES = 700
 
@@ -133,8 +133,10 @@ def test_public_api_keeps_working(name):
     import robench
 
     assert getattr(robench, name) is not None
-    if name in ("metrics", "aggregate", "testing"):
+    if name in ("metrics", "testing"):
         assert importlib.import_module(f"robench.{name}").__name__ == f"robench.{name}"
+    if name == "aggregate":  # the statistics live apart from the core; the name still works
+        assert robench.aggregate is importlib.import_module("robench.stats.aggregate")
 
 
 def test_help_lists_the_commands_in_their_order():

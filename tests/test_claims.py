@@ -8,8 +8,8 @@ from types import SimpleNamespace
 import pandas as pd
 import pytest
 
-from robench import aggregate
 from robench.report.claims import Claim, assess_claims, verdict
+from robench.stats import aggregate
 
 
 def frame(scores: dict[str, dict[str, list[float]]], metric: str = "E1") -> SimpleNamespace:

@@ -16,13 +16,13 @@ from typer.testing import CliRunner
 
 import robench
 from robench import numeric
-from robench.agents import AgentError, load_agent
 from robench.cli import app
-from robench.scoring import EVALUATIONS, EvaluateOptions, evaluate_trial_folder, trial_of
+from robench.study.agents import AgentError, load_agent
 from robench.study.executors import LocalExecutor
 from robench.study.runner import run_suite
+from robench.study.scoring import EVALUATIONS, EvaluateOptions, evaluate_trial_folder, trial_of
 from robench.study.suite import build_suite
-from robench.worst_case import crn_returns, mesh_worst, search_worst
+from robench.study.worst_case import crn_returns, mesh_worst, search_worst
 
 ROOT = Path(__file__).resolve().parent.parent
 REFERENCE = ROOT / "results" / "reference" / "budget-8x"
@@ -55,7 +55,7 @@ def test_a_reevaluation_of_a_trials_own_set_equals_its_eval_csv(store):
     _root, trials = store
     trial = trial_of(trials[0])
     agent = load_agent(trials[0]).bind(trial.task)
-    from robench.scoring import trial_test_set
+    from robench.study.scoring import trial_test_set
 
     frame = trial_test_set(trial, "in-range").run(agent.runner, trial.task)
     own = pd.read_csv(trials[0] / "eval.csv")
@@ -71,7 +71,7 @@ def test_a_committed_reference_trial_reevaluates_to_its_bits():
     if recorded["id"] != numeric.platform_id():
         pytest.skip(f"made on {recorded['id']}, this is {numeric.platform_id()}")
     trial = trial_of(folder)
-    from robench.scoring import trial_test_set
+    from robench.study.scoring import trial_test_set
 
     run = trial_test_set(trial, "in-range")
     frame = run.run(load_agent(folder).bind(trial.task).runner, trial.task)

@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 from test_claims import frame  # the claims tests' report stand-in
 
-from robench import inference
 from robench.report.claims import Claim, assess_claims, holm_verdict
+from robench.stats import inference
 
 
 def test_holm_by_hand():
@@ -182,8 +182,8 @@ def test_every_k_effect_row_is_the_art_slope_of_the_pooled_eval_files(committed)
 def test_the_strongest_baseline_is_picked_on_the_held_out_curves(committed):
     """The rule, by hand: the baseline with the highest IQM across tasks of its last held-out
     point's E_1, normalised by the in-range references; no test score enters it."""
-    from robench import aggregate
     from robench.report.learning_curves import points
+    from robench.stats import aggregate
 
     refs = committed.references
     refs = refs[(refs.test_set == "in-range") & (refs.metric == "E1")]

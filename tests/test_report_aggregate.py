@@ -9,7 +9,6 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from robench import aggregate
 from robench.cli import app
 from robench.evaluate import _episode_seeds, test_set_params
 from robench.report import (
@@ -24,6 +23,7 @@ from robench.report import (
 )
 from robench.report.files import write_report_files
 from robench.report.render import render_latex, render_markdown, render_rich
+from robench.stats import aggregate
 
 SETS = ["in-range", "out-of-range"]
 TEST_SIZE = 4
@@ -452,8 +452,8 @@ def test_a_task_with_one_run_prints_no_interval():
 
     import pandas as pd
 
-    from robench.aggregate import aggregate_table
     from robench.report.render import NO_CI, _aggregate_rows
+    from robench.stats.aggregate import aggregate_table
 
     table = aggregate_table(
         {"dr-g": {"a": [1.0], "b": [1.0, 1.2]}, "x": {"a": [2.0, 2.5], "b": [0.5, 0.7]}},

@@ -1,6 +1,6 @@
 """``robench evaluate``: score stored trials, a whole store, or a policy from another library
-on any test set, and search the box for its worst case (:mod:`robench.scoring`,
-:mod:`robench.worst_case`)."""
+on any test set, and search the box for its worst case (:mod:`robench.study.scoring`,
+:mod:`robench.study.worst_case`)."""
 
 from __future__ import annotations
 
@@ -107,7 +107,7 @@ def evaluate_command(
     parameter; --search N runs CMA-ES (or TPE) for N episodes, starting from the in-range
     test set's worst. Candidates share their episodes' random numbers, and the worst found is
     re-run on --fresh new episodes: that mean is the number to quote."""
-    from robench.scoring import EvaluateOptions
+    from robench.study.scoring import EvaluateOptions
 
     if fmt not in FORMATS:
         fail(f"--format {fmt}: one of {', '.join(FORMATS)}")
@@ -138,7 +138,7 @@ def evaluate_command(
         if video_at == "worst" and not (mesh or search):
             fail("--video: the worst parameters need --mesh or --search, or give --video-at "
                  "name=value,...")  # fmt: skip
-        from robench.video import VideoError, offscreen_backend
+        from robench.study.video import VideoError, offscreen_backend
 
         try:
             offscreen_backend()  # before anything imports MuJoCo, which reads its choice once
@@ -163,7 +163,7 @@ def evaluate_command(
 
 def _sources(policies: list[str]) -> tuple[list[Path], list[str]]:
     """Trial folders (a store expanded), and the policies that are not a trial's."""
-    from robench.scoring import finished_trials
+    from robench.study.scoring import finished_trials
 
     trials: list[Path] = []
     others: list[str] = []
@@ -185,9 +185,9 @@ def _sources(policies: list[str]) -> tuple[list[Path], list[str]]:
 
 
 def _score(trials, others, task_name, options, workers, fmt, algo, vecnormalize) -> list[dict]:
-    from robench.agents import AgentError, load_agent
     from robench.registry import UnknownNameError
-    from robench.scoring import evaluate_policy
+    from robench.study.agents import AgentError, load_agent
+    from robench.study.scoring import evaluate_policy
 
     results: list[dict] = []
     if others:
@@ -220,7 +220,7 @@ def _score_trials(trials: list[Path], options, workers: int, fmt: str) -> list[d
     on stderr in a pipe (stdout keeps the table, CSV or JSON)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
-    from robench.scoring import evaluate_folders
+    from robench.study.scoring import evaluate_folders
 
     if len(trials) == 1:
         try:
@@ -335,9 +335,9 @@ def _figure(result: dict, path: Path) -> None:
 
 
 def _video(result: dict, trials, others, task_name, path: Path, at: str, algo, vecnormalize):
-    from robench.agents import AgentError, load_agent
     from robench.api import make_task
-    from robench.video import VideoError, record_episode
+    from robench.study.agents import AgentError, load_agent
+    from robench.study.video import VideoError, record_episode
 
     task = make_task(result["task"].rsplit("-v", 1)[0])
     if at == "worst":

@@ -1,6 +1,6 @@
 """The statistics across tasks of a report (issue 15): per-task normalised scores, IQM, mean,
 P(improvement over DR-G) and performance profiles with stratified-bootstrap CIs, built on the
-pure estimators of :mod:`robench.aggregate`."""
+pure estimators of :mod:`robench.stats.aggregate`."""
 
 from __future__ import annotations
 
@@ -120,8 +120,9 @@ def _aggregates(
     seed: int,
 ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, list[str]]:
     """Per test set and metric: the reference values, each trial's normalised score, and
-    :func:`robench.aggregate.aggregate_table` against DR-G; with notes on what was left out."""
-    from robench import aggregate
+    :func:`robench.stats.aggregate.aggregate_table` against DR-G; with notes on what was left
+    out."""
+    from robench.stats import aggregate
 
     agg_rows, ref_rows, norm_rows = [], [], []
     left_out: dict[tuple[str, str], list[str]] = {}  # (who, why) -> ["E1 in-range", …]
@@ -296,7 +297,7 @@ def aggregate_profiles(
     """Performance profiles with pointwise bootstrap bands for one aggregate table: ``(taus,
     method → Estimate)``; the thresholds span [min(0, lowest score), max(1.5, highest)].
     Each method draws from its own stream of the report's seed."""
-    from robench import aggregate
+    from robench.stats import aggregate
 
     scores = aggregate_scores(report, test_set, metric)
     if not scores:

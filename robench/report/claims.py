@@ -9,7 +9,7 @@ test set and claimant method, :func:`assess_claims` gives:
 
 - **Across tasks**: the IQM difference of normalised scores against the comparator, with its
   95% stratified-bootstrap interval in which the normalising reference's runs (DR-G's) are
-  resampled too (:func:`robench.inference.renormalised_replicates`), and P(better) with its
+  resampled too (:func:`robench.stats.inference.renormalised_replicates`), and P(better) with its
   interval. The comparator is the claim's fixed one, or the *strongest* of its comparators
   picked by the claim's rule (``select: validation``: the highest IQM of the held-out curve's
   last point, data no claim is judged on; ``test``: the highest IQM on the same test scores,
@@ -22,11 +22,11 @@ test set and claimant method, :func:`assess_claims` gives:
   each comparator, with its interval, and the counts; ``each`` holds when the claim holds on
   every task, ``most`` on more than half of them (:data:`robench.study.report_block.MOST`).
 - **k effect**: per method and consecutive pair of ks, the least-squares slope over the sorted
-  groups of the normalised ART difference (:func:`robench.inference.art_slope`), with a
+  groups of the normalised ART difference (:func:`robench.stats.inference.art_slope`), with a
   bootstrap over seeds; below 0 supports the claim. The returns are pooled over seeds before
   they are grouped, as declared; beside it, in ``.attrs["k_effect_per_seed"]`` and outside
   Holm's family, the sensitivity analysis with each seed grouped on its own
-  (:func:`robench.inference.art_slope_per_seed`), since pooling sorts a bimodal study's poor
+  (:func:`robench.stats.inference.art_slope_per_seed`), since pooling sorts a bimodal study's poor
   seeds into the low groups.
 - **budget effect**: per method and comparator (every one of ``against``), the change of the
   IQM difference of normalised scores from an early budget to the full one, with its interval,
@@ -55,10 +55,10 @@ from functools import partial
 import numpy as np
 import pandas as pd
 
-from robench import aggregate, inference
 from robench.folder import EVAL
 from robench.report.names import method_label
 from robench.report.tables import Report, nearest_k, trial_dirs
+from robench.stats import aggregate, inference
 from robench.study.report_block import MOST, Claim, References
 
 __all__ = [
@@ -204,7 +204,7 @@ def _references(
     method: str,
     rival: str,
 ) -> dict[str, tuple]:
-    """Per task: ``(low, high)`` :class:`~robench.inference.Reference` of the normalisation,
+    """Per task: ``(low, high)`` :class:`~robench.stats.inference.Reference` of the normalisation,
     a method reference carrying its runs (so that the bootstrap resamples them)."""
     out: dict[str, tuple] = {}
     table = getattr(report, "references", None)
@@ -420,7 +420,7 @@ def _seeds_of(report: Report) -> set[int]:
 
 def _curve_runs(report: Report, claim: Claim, method: str, rival: str) -> tuple[dict, dict]:
     """Per task, the held-out curve's normalised ``(late, early)`` runs of method and rival:
-    :class:`~robench.inference.TaskRuns` at the last point and at ``claim.early``."""
+    :class:`~robench.stats.inference.TaskRuns` at the last point and at ``claim.early``."""
     from robench.report.learning_curves import points
 
     late, early = {}, {}
@@ -666,7 +666,7 @@ def claims_coverage(
     report: Report, claims: Sequence[Claim], *, sims: int = 200, reps: int = 500, seed: int = 0
 ) -> dict[str, float | int]:
     """The coverage of the nominal 95% intervals at the store's number of seeds, simulated
-    under no difference (:func:`robench.inference.interval_coverage`): each task's pool is the
+    under no difference (:func:`robench.stats.inference.interval_coverage`): each task's pool is the
     normalised scores of the claims' methods and comparators on the in-range test set, each
     method's runs centred on its mean. ``{"across": …, "per_task": …, "seeds": n, "tasks": T}``
     (``{}`` without scores)."""

@@ -249,7 +249,7 @@ def validation_aggregate(
         one, the interval understates the uncertainty), the metrics of :data:`CURVE_PANELS`'
         panels (UOR methods at each panel's k); ``{}`` without references.
     """
-    from robench.aggregate import iqm_interval
+    from robench.stats.aggregate import iqm_interval
 
     out: dict[str, dict[str, pd.DataFrame]] = {}
     if report.references.empty:

@@ -3,7 +3,7 @@ curves, episode-weight diagnostics. Each plotting function also returns the numb
 tests can check them.
 
 The aggregate figures across tasks (issue 15: performance profiles, interval estimates,
-probability of improvement) draw what :mod:`robench.aggregate` computed, and return the path
+probability of improvement) draw what :mod:`robench.stats.aggregate` computed, and return the path
 they wrote."""
 
 from __future__ import annotations
@@ -16,11 +16,11 @@ import pandas as pd
 
 from robench import metrics
 from robench.folder import CURVE, EVAL, GRID
-from robench.inference import art_groups
 from robench.record import TrialRecord
 from robench.report.formats import pyplot
 from robench.report.names import method_label, task_label
 from robench.report.tables import Report, nearest_k, trial_dirs
+from robench.stats.inference import art_groups
 
 __all__ = [
     "art_groups",
@@ -436,7 +436,7 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
 
 
 # ---------------------------------------------------------------------------------------------
-# aggregate figures across tasks (issue 15), drawn from robench.aggregate's results
+# aggregate figures across tasks (issue 15), drawn from robench.stats.aggregate's results
 
 
 def _method_label(method: str) -> str:
@@ -459,7 +459,7 @@ def _table_rows(table: pd.DataFrame, columns: Sequence[str], figure: str) -> pd.
     if missing:
         raise ValueError(
             f"{figure}: the table lacks the columns {missing} "
-            "(pass robench.aggregate.aggregate_table's result)"
+            "(pass robench.stats.aggregate.aggregate_table's result)"
         )
     if table.empty:
         raise ValueError(f"{figure}: the table has no rows")
@@ -479,7 +479,7 @@ def plot_performance_profile(
 
     Args:
         profiles: method → ``(point, low, high)``, three ``(K,)`` arrays, e.g.
-            :func:`robench.aggregate.performance_profile_interval` of each method.
+            :func:`robench.stats.aggregate.performance_profile_interval` of each method.
         taus: ``(K,)`` thresholds the profiles were computed at (the x axis).
         out: Path of the PNG.
         normalisation: What the normalised score means, e.g. ``"0 = random policy, 1 = DR-G
@@ -577,8 +577,8 @@ def plot_aggregate_intervals(
     the point estimate as a tick on a bar spanning its confidence interval.
 
     Args:
-        table: :func:`robench.aggregate.aggregate_table`'s result (columns ``method``, ``iqm``,
-            ``iqm_lo``, ``iqm_hi``, ``mean``, ``mean_lo``, ``mean_hi``).
+        table: :func:`robench.stats.aggregate.aggregate_table`'s result (columns ``method``,
+            ``iqm``, ``iqm_lo``, ``iqm_hi``, ``mean``, ``mean_lo``, ``mean_hi``).
         out: Path of the PNG.
         normalisation: What the normalised score means (written under the x axes).
         confidence: The coverage the table's intervals were computed with (for the title).
@@ -629,7 +629,7 @@ def plot_probability_of_improvement(
     reference, and a dashed line at 0.5 (no difference).
 
     Args:
-        table: :func:`robench.aggregate.aggregate_table`'s result (columns ``method``,
+        table: :func:`robench.stats.aggregate.aggregate_table`'s result (columns ``method``,
             ``p_improve``, ``p_lo``, ``p_hi``) computed against ``reference``.
         out: Path of the PNG.
         reference: The method the table's probabilities are against (its row is left out).

@@ -295,7 +295,7 @@ def _returns_by_test_set(path: Path) -> dict[str, np.ndarray]:
         out = {IN_RANGE: ev["return"].to_numpy()}
     else:
         out = {str(n): g["return"].to_numpy() for n, g in ev.groupby("test_set", sort=False)}
-    from robench.scoring import later_test_sets
+    from robench.study.scoring import later_test_sets
 
     for name, frame in later_test_sets(path.parent).items():
         out.setdefault(name, frame["return"].to_numpy())
@@ -333,7 +333,7 @@ class Report:
     ``test_sets`` lists the sets reported, the paper's (``in-range``) first.
 
     The statistics across tasks: ``aggregate`` (test_set, metric and the columns of
-    :func:`robench.aggregate.aggregate_table` against DR-G), ``references`` (test_set, metric,
+    :func:`robench.stats.aggregate.aggregate_table` against DR-G), ``references`` (test_set, metric,
     task, low, low_source, high, high_source, used), ``normalised`` (one row per trial, test
     set and metric: its ``value`` and normalised ``score``), ``aggregate_info`` (the
     normalisation sentence, bootstrap reps and seed, the random policy's protocol) and

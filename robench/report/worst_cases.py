@@ -31,7 +31,7 @@ def worst_case_table(report, seed: int = 0, n_resamples: int = 2000) -> pd.DataF
     worst 10%) and ``found`` (the search's own value, mean over seeds); empty when no trial
     of the report was evaluated so."""
     from robench import metrics
-    from robench.scoring import stored_runs
+    from robench.study.scoring import stored_runs
 
     planned = report.planned
     done = planned[planned["status"] == "done"] if "status" in planned else planned

@@ -17,7 +17,7 @@ DPI = 110
 
 
 def worst_case_figure(result: dict, out: str | Path) -> Path:
-    """Draw one :func:`robench.scoring.evaluate_policy` result with a mesh; returns the path.
+    """Draw one :func:`robench.study.scoring.evaluate_policy` result with a mesh; returns the path.
 
     Raises:
         ValueError: the task has not two parameters, or the result has no mesh.

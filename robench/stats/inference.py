@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robench.aggregate import Estimate, iqm_batched
+from robench.stats.aggregate import Estimate, iqm_batched
 
 __all__ = [
     "ALPHA",

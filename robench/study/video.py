@@ -68,7 +68,7 @@ def record_episode(
     height: int = 240,
     every: int = 4,
 ) -> dict:
-    """Run one episode of a bound :class:`~robench.agents.Agent` at ``params`` (the mean
+    """Run one episode of a bound :class:`~robench.study.agents.Agent` at ``params`` (the mean
     action of a robench policy) and write every ``every``-th frame to a GIF at ``path``.
 
     Returns:

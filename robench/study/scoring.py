@@ -113,7 +113,7 @@ class TestSetRun:
         return [dict(p) for p in self.params]
 
     def run(self, runner, task) -> pd.DataFrame:
-        """Run the policy (an :class:`~robench.agents.Agent`'s ``runner``) on the set: the
+        """Run the policy (an :class:`~robench.study.agents.Agent`'s ``runner``) on the set: the
         frame of :func:`robench.evaluate.evaluate`, with ``test_set`` first, as in eval.csv."""
         from robench.evaluate import evaluate
 
@@ -230,7 +230,7 @@ class EvaluateOptions:
     search: int = 0
     """Episodes of the adversarial worst-case search (0: no search)."""
     sampler: str = "cmaes"
-    """The search's sampler (:data:`robench.worst_case.SAMPLERS`)."""
+    """The search's sampler (:data:`robench.study.worst_case.SAMPLERS`)."""
     worst_episodes: int = 1
     """Episodes per worst-case candidate (common random numbers)."""
     fresh: int = 10
@@ -290,7 +290,7 @@ def _write_record(folder: Path, key: str, record: dict, csv: pd.DataFrame, name:
 
 
 def evaluate_policy(agent, task, options: EvaluateOptions, trial=None) -> dict[str, Any]:
-    """Score one bound policy (:meth:`robench.agents.Agent.bind`) as ``options`` ask.
+    """Score one bound policy (:meth:`robench.study.agents.Agent.bind`) as ``options`` ask.
 
     With ``trial`` (the :func:`trial_of` of the folder the policy came from), the trial's own
     protocol fills every option left None, and each result is stored beside the trial
@@ -380,7 +380,7 @@ def _own_eval(folder, trial, size, seed, episodes, deterministic, num_envs) -> d
 
 def _worst(agent, task, options, in_range, folder, deterministic, num_envs, provenance,
            in_range_key) -> dict:  # fmt: skip
-    from robench.worst_case import mesh_worst, search_worst
+    from robench.study.worst_case import mesh_worst, search_worst
 
     names = list(task.space.names)
     prior = in_range.groupby("param_index", sort=True).agg(
@@ -433,7 +433,7 @@ def finished_trials(root: Path) -> list[Path]:
 
 def evaluate_trial_folder(folder: Path, options: EvaluateOptions) -> dict[str, Any]:
     """Load, bind and score one trial folder's policy (one process's job in a store)."""
-    from robench.agents import load_agent
+    from robench.study.agents import load_agent
     from robench.trial import single_threaded
 
     trial = trial_of(folder)
