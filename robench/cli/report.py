@@ -62,9 +62,10 @@ def report_command(
     full: bool = typer.Option(
         False,
         "--full",
-        help="Print every table: also the per-task IQM with bootstrap CIs and what each "
-        "method did in training (kept fraction, ESS, entropy). By default: the paper's "
-        "tables, the statistics across tasks, the notes and the provenance.",
+        help="Print every table: also the per-task IQM with bootstrap CIs, what each "
+        "method did in training (kept fraction, ESS, entropy) and every registered metric "
+        "beyond the paper's (CVaR 5%), in the tables, CSVs and figures. By default: the "
+        "paper's tables, the statistics across tasks, the notes and the provenance.",
     ),
 ) -> None:
     """Report a store: the paper's tables, statistics and figures. The tables give E0, E1,
@@ -79,6 +80,7 @@ def report_command(
         render_rich,
         tidy_csv,
     )
+    from robench.stats.registry import full_metrics
 
     try:
         ks = tuple(float(x) for x in k.split(",")) if k else ()
@@ -103,6 +105,7 @@ def report_command(
             test_set=test_set,
             aggregate=aggregate,
             references=references,
+            metrics=full_metrics() if full else (),
         )
     except ReportError as exc:
         fail(str(exc), code=exc.code)

@@ -105,7 +105,7 @@ def add_aggregates(
 
 
 def _metric_of(returns: np.ndarray, metric: str, specs) -> float:
-    return metric_value(returns, specs[metric][0])
+    return metric_value(returns, metric)
 
 
 def _aggregates(

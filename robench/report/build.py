@@ -29,6 +29,7 @@ def build_report(
     aggregate: bool = True,
     references: References | None = None,
     tasks: Sequence[str] | None = None,
+    metrics: tuple[str, ...] = (),
 ) -> Report:
     """Tables and statistics of a store (the matching rule: :mod:`robench.report.tables`).
 
@@ -53,7 +54,7 @@ def build_report(
         ReportError: nothing to report, or no trial has ``test_set``, or the references
             name a method or task the report lacks or are equal (code 2).
     """
-    scores, planned, notes = trial_scores(root, suite, ks)
+    scores, planned, notes = trial_scores(root, suite, ks, metrics)
     if tasks is not None:
         unknown = sorted(set(tasks) - set(planned["task"]))
         if unknown:
@@ -74,7 +75,7 @@ def build_report(
             )
         test_sets = [test_set]
         scores = scores[scores["test_set"] == test_set]
-    specs = metric_specs(ks)
+    specs = metric_specs(ks, metrics)
     rows, stat_rows = [], []
     tasks = ordered(planned["task"], TASK_ORDER)
     method_names = ordered(planned["method"], METHOD_ORDER)

@@ -454,9 +454,9 @@ def _curve_runs(report: Report, claim: Claim, method: str, rival: str) -> tuple[
 
 
 def _metric_k(metric: str) -> float:
-    from robench.report.tables import PAPER_METRICS
+    from robench.stats.registry import metric as registered
 
-    return PAPER_METRICS[metric][1] if metric in PAPER_METRICS else float(metric[1:])
+    return registered(metric).train_k
 
 
 def _change_row(claim, test_set, method, rival, role, late, early, streams, reps) -> dict:

@@ -44,7 +44,6 @@ def points(report: Report, method: str, task: str, train_k, metric: str) -> pd.D
     ``train_k`` that have a ``validation.csv``: ``trial_id``, ``point``, ``share``,
     ``env_steps`` and ``value``, the ``metric`` (``E0``, ``E1``, ``worst10``, any ``E<k>``)
     of the point's validation returns."""
-    k = None if metric == "worst10" else float(metric[1:])
     rows = []
     for path in trial_dirs(report, method, task, train_k):
         file = path / VALIDATION_FILE
@@ -58,7 +57,7 @@ def points(report: Report, method: str, task: str, train_k, metric: str) -> pd.D
                     "point": int(point),
                     "share": float(group["share"].iloc[0]),
                     "env_steps": float(group["env_steps"].iloc[0]),
-                    "value": metric_value(group["return"].to_numpy(), k),
+                    "value": metric_value(group["return"].to_numpy(), metric),
                 }
             )
     return pd.DataFrame(rows, columns=["trial_id", "point", "share", "env_steps", "value"])

@@ -15,6 +15,7 @@ import pandas as pd
 from robench.report.formats import md_table, print_fitted
 from robench.report.names import method_label, task_label, without_uor
 from robench.report.tables import Report, paper_tables, rank_agreement
+from robench.stats import registry
 from robench.task import IN_RANGE, OUT_OF_RANGE
 from robench.words import plural
 
@@ -29,12 +30,8 @@ __all__ = [
     "render_rich",
 ]
 
-METRIC_TITLES = {
-    "E0": "E_0: average return (UOR methods trained at k = 0; paper Table 3)",
-    "E1": "E_1: expected worse of two environments (UOR at k = 1; paper Table 2)",
-    "E21": "E_21: expected worst of 22 environments (UOR at k = 21)",
-    "worst10": "Worst 10% of test returns (UOR at k = 21; paper Table 4)",
-}
+METRIC_TITLES = {name: entry.title for name, entry in registry.METRICS.items()}
+"""Each registered metric's table title (:mod:`robench.stats.registry`)."""
 TEST_SET_TITLES = {
     IN_RANGE: "test set in-range: drawn from D, the paper's test set",
     OUT_OF_RANGE: "test set out-of-range: each parameter uniform on two bands just outside "
@@ -109,20 +106,21 @@ def provenance_text(report: Report) -> str | None:
 
 def metric_name(metric: str) -> str:
     """How a metric reads in a heading, the same for every k: ``E_0``, ``E_5``, ``E_2.5``,
-    ``worst 10%``."""
-    if metric == "worst10":
-        return "worst 10%"
-    return f"E_{metric[1:]}" if metric.startswith("E") else metric
+    ``worst 10%`` (the metric registry's label)."""
+    from robench.stats.registry import metric as registered
+
+    try:
+        return registered(metric).label
+    except KeyError:
+        return metric
 
 
 def _title(metric: str, uor: bool = True) -> str:
-    """A metric table's title; ``uor=False``: without the k of UOR methods (there are none)."""
-    worst_of = float(metric[1:]) + 1 if metric not in METRIC_TITLES else 0
-    title = METRIC_TITLES.get(
-        metric,
-        f"{metric_name(metric)}: expected worst of {worst_of:g} environments (UOR at the "
-        "closest k)",
-    )
+    """A metric table's title (the metric registry's); ``uor=False``: without the k of UOR
+    methods (there are none)."""
+    from robench.stats.registry import metric as registered
+
+    title = registered(metric).title
     return title if uor else without_uor(title)
 
 
@@ -336,12 +334,8 @@ def _render_rich_aggregate(report: Report, console) -> None:
         console.print(f"[yellow]note:[/] {escape(note)}", highlight=False)
 
 
-AGGREGATE_TITLES = {
-    "E0": "E_0 (UOR at k = 0)",
-    "E1": "E_1 (UOR at k = 1)",
-    "E21": "E_21 (UOR at k = 21)",
-    "worst10": "worst 10% (UOR at k = 21)",
-}
+AGGREGATE_TITLES = {name: entry.short for name, entry in registry.METRICS.items()}
+"""Each registered metric's title in the statistics across tasks."""
 
 
 def _aggregate_metrics(report: Report) -> list[str]:

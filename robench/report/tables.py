@@ -31,28 +31,34 @@ import pandas as pd
 from robench import metrics
 from robench.folder import EVAL, TRIAL_JSON
 from robench.registry import did_you_mean
+from robench.stats import registry
 from robench.study.report_block import BASELINE, ReportError
 from robench.study.store import load_trials
 from robench.task import IN_RANGE
 from robench.words import plural
 
-# metric -> (k of E_k, or None for the worst 10%; the k UOR methods must be trained at)
+# metric -> (k of E_k, or None for another metric; the k UOR methods must be trained at),
+# from the metric registry (robench/stats/registry.py)
 PAPER_METRICS: dict[str, tuple[float | None, float]] = {
-    "E0": (0.0, 0.0),
-    "E1": (1.0, 1.0),
-    "E21": (21.0, 21.0),
-    "worst10": (None, 21.0),
+    name: (registry.metric(name).k, registry.metric(name).train_k) for name in registry.PAPER
 }
 
 
-def metric_value(returns: np.ndarray, k: float | None) -> float:
-    return metrics.worst_fraction(returns, 0.1) if k is None else metrics.uor(returns, k)
+def metric_value(returns: np.ndarray, metric: str) -> float:
+    """The registered metric ``metric`` (``E1``, ``worst10``, ``E2.5``, ``cvar5``) of returns."""
+    return registry.metric(metric)(returns)
 
 
-def metric_specs(ks: tuple[float, ...]) -> dict[str, tuple[float | None, float]]:
+def metric_specs(
+    ks: tuple[float, ...], extra: tuple[str, ...] = ()
+) -> dict[str, tuple[float | None, float]]:
+    """The paper's metrics, E_k for each of ``ks``, then the registered ``extra`` ones."""
     specs = dict(PAPER_METRICS)
     for k in ks:
         specs.setdefault(f"E{k:g}", (float(k), float(k)))
+    for name in extra:
+        entry = registry.metric(name)
+        specs.setdefault(entry.name, (entry.k, entry.train_k))
     return specs
 
 
@@ -218,7 +224,10 @@ def _stale_note(done: pd.DataFrame, manifest: dict[str, Any] | None) -> str | No
 
 
 def trial_scores(
-    root: str | Path, suite: str | None = None, ks: tuple[float, ...] = ()
+    root: str | Path,
+    suite: str | None = None,
+    ks: tuple[float, ...] = (),
+    extra: tuple[str, ...] = (),
 ) -> tuple[pd.DataFrame, pd.DataFrame, list[str]]:
     """Per finished trial of one suite, every metric recomputed from its eval.csv.
 
@@ -266,11 +275,11 @@ def trial_scores(
             else "wait for the run to finish a trial, or rerun the suite to resume"
         )
         raise ReportError(f"{root / suite}: no finished trial to report ({summary}); {advice}")
-    specs = metric_specs(ks)
+    specs = metric_specs(ks, extra)
     rows = []
     for r in done.itertuples():
         for test_set, returns in _returns_by_test_set(Path(r.path) / EVAL).items():
-            for metric, (k, _) in specs.items():
+            for metric in specs:
                 rows.append(
                     {
                         "suite": r.suite,
@@ -281,7 +290,7 @@ def trial_scores(
                         "train_k": r.train_k,
                         "test_set": test_set,
                         "metric": metric,
-                        "value": metric_value(returns, k),
+                        "value": metric_value(returns, metric),
                     }
                 )
     return pd.DataFrame(rows), planned, notes

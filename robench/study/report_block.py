@@ -147,9 +147,13 @@ class Claim:
                 raise ValueError(f"{where}: a budget effect takes no margin, per_task or fixed")
         elif self.early is not None or self.early_suite is not None:
             raise ValueError(f"{where}: early and early_suite go with kind: budget effect")
-        if not _METRIC.fullmatch(self.metric):
+        from robench.stats import registry
+
+        if not registry.is_metric(self.metric):
             raise ValueError(
-                f"{where}: metric must be E<k> (E0, E1, E21, …) or worst10, got {self.metric!r}"
+                f"{where}: metric must be E<k> (E0, E1, E21, …) or one of "
+                f"{', '.join(n for n in registry.METRICS if not n.startswith('E'))}, got "
+                f"{self.metric!r}"
             )
         if self.margin < 0:
             raise ValueError(f"{where}: margin must be >= 0, got {self.margin}")
@@ -229,7 +233,6 @@ class References:
         return out
 
 
-_METRIC = re.compile(r"E\d+(\.\d+)?|worst10")
 CLAIM_KEYS = (
     "name",
     "metric",
