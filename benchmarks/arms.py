@@ -1,4 +1,4 @@
-"""The reproduction page's arms and disclosures (issue 35), beside ``update_reproduction.py``:
+"""The reproduction page's arms and disclosures, beside ``update_reproduction.py``:
 
 - :func:`test_set_block`: an arm's test-set results (E_0, E_1, E_21, the worst 10%) on both
   test sets, mean ± std over seeds, per method and k;

@@ -106,16 +106,16 @@ CHECKS = {
             1_000_000,
             (2, 4, 6),
             "1327.16 ± 451.58 (rl-zoo, Ant-v3, 1M); 3258.4 ± 1079.3 (Tianshou, Ant-v3, 1M)",
-            "10⁶, the budget of the published results (issue 38); Ant-v5 pays 1 a healthy step, "
-            "so an Ant that only stands earns about 1000 before its costs",
+            "10⁶, the budget of the published results; Ant-v5 pays 1 a healthy step, so an Ant "
+            "that only stands earns about 1000 before its costs",
         ),
         Check(
             "humanoid",
             1_000_000,
             (2, 4, 6),
             "716.11 ± 49.08 (CleanRL, Humanoid-v4, 1M); 787.1 ± 193.5 (Tianshou, Humanoid-v3, 1M)",
-            "10⁶, the budget of the published results (issue 38); Humanoid-v5 pays 5 a step "
-            "alive, so most of a score near 700 is the steps before a fall",
+            "10⁶, the budget of the published results; Humanoid-v5 pays 5 a step alive, so "
+            "most of a score near 700 is the steps before a fall",
         ),
         Check(
             "reacher",

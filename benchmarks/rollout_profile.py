@@ -144,7 +144,7 @@ def profile(task_name: str, num_envs: int, steps: int, physics: str | None) -> d
     instrument(stepper, timer)
     net = policy.net
     frozen_mean = getattr(net, "frozen_mean", None)  # collect takes the actor once per rollout
-    if frozen_mean is not None:  # (the core before issue 34 called net.mean at every step)
+    if frozen_mean is not None:  # (the core once called net.mean at every step)
 
         def timed_actor():
             return timer.wrap("forward", frozen_mean())

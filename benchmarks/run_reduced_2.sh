@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The reduced study's second edition (issue 26) in the background: suites/reduced.yaml, seed 2
+# The reduced study's second edition in the background: suites/reduced.yaml, seed 2
 # of every task and method first (a first look at the whole study), then the rest, then the
 # budget arm suites/reduced-budget.yaml. Each store is committed every EVERY seconds (120).
 #   nohup benchmarks/run_reduced_2.sh > results/reduced-2-run.log 2>&1 &

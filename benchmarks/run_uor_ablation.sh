@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The UOR advantage-rule ablation (issue 23) in the background: both arms' Hopper and Half
+# The UOR advantage-rule ablation in the background: both arms' Hopper and Half
 # Cheetah trials first (48 of 72, a fifth of the steps), then both arms' Reacher; each store is
 # committed every five minutes (run_study.sh), and a rerun resumes from what is committed.
 #   nohup benchmarks/run_uor_ablation.sh > results/uor-ablation-run.log 2>&1 &

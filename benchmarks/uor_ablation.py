@@ -1,4 +1,4 @@
-"""Which advantage rule lets UOR-RL optimise its own target (issue 23)?
+"""Which advantage rule lets UOR-RL optimise its own target?
 
 DB-UOR and DF-UOR at k = 1 and 21 on Hopper, Half Cheetah and Reacher, seeds 2, 4 and 6, with
 the reduced study's settings, under each advantage rule of the weighted update
@@ -104,7 +104,7 @@ def _pm(mean: float, std: float) -> str:
 
 def markdown(table: pd.DataFrame, counts: dict) -> str:
     lines = [
-        "# UOR advantage-rule ablation (issue 23)",
+        "# UOR advantage-rule ablation",
         "",
         "Written by `python benchmarks/uor_ablation.py` from the stores it names; in-range test "
         "set, mean ± std over the finished seeds (n of 3). *target* is what the trial was "

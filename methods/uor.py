@@ -288,7 +288,7 @@ class DFUOR(Method):
 
         c = self.config
         stream = f"a parameter stream at correlation {c.correlation:g}"
-        if c.n2 == 1:  # "100 clusters × 1 consecutive episodes" was no English (issue 37)
+        if c.n2 == 1:  # "100 clusters × 1 consecutive episodes" was no English
             return [f"{c.n1} clusters of one episode each, in turn from {stream}"]
         spread = DriftingStream.within_window_spread(c.correlation, c.n2)
         return [

@@ -1,5 +1,5 @@
-"""Aggregate statistics across tasks (issue 15): per-task normalisation, the interquartile mean
-(IQM) and mean over tasks and seeds, the average probability of improvement, performance
+"""Aggregate statistics across tasks: per-task normalisation, the interquartile mean (IQM)
+and mean over tasks and seeds, the average probability of improvement, performance
 profiles, and stratified-bootstrap confidence intervals of each. numpy only.
 
 These are the estimators of rliable (Agarwal et al., "Deep RL at the Edge of the Statistical

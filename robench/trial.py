@@ -49,7 +49,7 @@ SUMMARY_KS = (0, 1, 21)
 VALIDATION_KEYS = ("validation_E0", "validation_E1", "validation_worst10")
 """What a curve row carries when its iteration measured a held-out point (with
 ``validation_env_steps``): the point's E_0, E_1 and worst 10%, so that a tracker shows the
-held-out curve as training goes (issue 37: TensorBoard got it at the end only)."""
+held-out curve as training goes (TensorBoard once got it at the end only)."""
 
 
 def _with_validation(curve, callback: Callable[[dict[str, Any]], None] | None):
@@ -118,8 +118,8 @@ _SOURCE_HASH: list[str] = []
 
 # The layers above the trial core (docs/architecture.md), which compute no trial's numbers: left
 # out of the source hash, so that a change to them keeps every running trial's checkpoint. Every
-# module of the core is in it, with no hand-kept list to forget one (issue 36: the list left out
-# five); tests/test_architecture.py checks that the hash covers exactly the core's modules.
+# module of the core is in it, with no hand-kept list to forget one (such a list once left
+# out five); tests/test_architecture.py checks that the hash covers exactly the core's modules.
 LAYERS_ABOVE_CORE = frozenset({"study", "report", "cli"})
 
 
@@ -365,7 +365,7 @@ def _folder_problem(path: str | Path) -> str | None:
     such as ``"afile is a file, not a folder"``; None when they can. It tries: a folder it had
     to create for the test, and the file it wrote there, are removed again, so that the check
     leaves nothing behind. Run before any training, so that a bad path costs no trial
-    (issue 37: these were tracebacks, one after the trial had trained)."""
+    (these were once tracebacks, one after the trial had trained)."""
     import tempfile
 
     path = Path(path)

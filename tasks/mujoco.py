@@ -226,7 +226,7 @@ KNOWN_WARNINGS = ("'settotalmass' is deprecated",)
 user: logged at DEBUG, not shown. Half Cheetah's v5 XML sets its total mass with the
 ``settotalmass`` compiler attribute, which MuJoCo 4 deprecates; calling ``mj_setTotalmass``
 instead might move Half Cheetah's numbers in round-off, and no golden file covers Half Cheetah
-to prove it would not, so the XML stays as Gymnasium ships it (issue 37)."""
+to prove it would not, so the XML stays as Gymnasium ships it."""
 
 
 def route_mujoco_warnings() -> None:

@@ -1,4 +1,4 @@
-# The UOR advantage-rule ablation (issue 23), arm "weighted": DB-UOR and DF-UOR at k = 1 and 21 on
+# The UOR advantage-rule ablation, arm "weighted": DB-UOR and DF-UOR at k = 1 and 21 on
 # Hopper, Half Cheetah and Reacher, seeds 2, 4 and 6, with the reduced study's settings
 # (suites/reduced.yaml) and one change, ppo.advantage_norm: weighted. The arm "batch" (the rule the
 # reduced study ran with) is that study's own UOR trials at k = 1 and 21, which this file would

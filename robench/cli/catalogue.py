@@ -71,7 +71,7 @@ def list_command(
         ]
         # the report's layout: no cell wraps, and columns that do not fit go on in a table
         # of their own beside the same keys (at 80 columns every cell wrapped over four
-        # lines and a header was cut to "out-of-ra…", issue 37)
+        # lines and a header was cut to "out-of-ra…")
         print_fitted(
             console,
             ["task", "parameter", "range", "D", *others],

@@ -27,7 +27,7 @@ class TrainProgress:
     the iteration, mean return, E_k and an ETA, within 80 columns; in a pipe or a file, a
     plain line at every tenth of the budget instead (a bar there printed one cut line).
 
-    Issue 37: the name, the bar and six columns on one row were cut at 80 columns
+    On one row, the name, the bar and six columns were cut at 80 columns
     (``━━ 20… env steps it 5 return 78.0 E1 57.4 0… ETA 0:0…``)."""
 
     def __init__(self, console: Console, budget, title: str) -> None:

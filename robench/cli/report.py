@@ -109,7 +109,7 @@ def report_command(
     if fmt is ReportFormat.rich:
         render_rich(report, console, with_paper=paper, full=full)
         if not full:
-            # within 80 columns (it was 128, issue 37)
+            # within 80 columns (it was 128)
             err_console.print(
                 "more: --full (per-task IQM, what each method did); --out DIR (with figures)",
                 highlight=False,

@@ -42,7 +42,7 @@ def _budget_text(budget) -> str:
 LIST_TRIALS_UP_TO = 50
 """``robench check`` lists the trials of a suite this small unless told otherwise; a larger one
 (the paper's 360) would push what the reader asked for, the summary and the estimate, off the
-screen (issue 37)."""
+screen."""
 
 
 def _print_trials(suite, results: Path | None = None) -> None:

@@ -14,7 +14,7 @@ from robench.cli.app import app, check_folder, console, fail
 def train_command(
     method: str = typer.Option(..., "--method", "-m", help="Method name (`robench list methods`)."),
     task: str = typer.Option(..., "--task", "-t", help="Task name (`robench list tasks`)."),
-    # a default, as every other seed option of robench has one (issue 37); 2: the paper's first
+    # a default, as every other seed option of robench has one; 2: the paper's first
     seed: int = typer.Option(2, "--seed", "-s", help="Seed of the trial (paper: 2, 4, ..., 12)."),
     steps: int = typer.Option(
         ...,

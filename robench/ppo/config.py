@@ -86,7 +86,7 @@ class PPOConfig:
     ``minibatch``, each minibatch apart, unweighted (SB3, CleanRL). None: the method's own
     rule (``Method.advantage_norm``). With equal or 0/1 weights ``batch``, ``weighted`` and
     ``group`` give the same numbers. The one knob replaces ``normalize_advantage`` and
-    ``advantage_scope`` (issue 36); :meth:`from_dict` still reads them, and :meth:`to_dict`
+    ``advantage_scope``; :meth:`from_dict` still reads them, and :meth:`to_dict`
     writes them, so every trial id stays the same."""
     target_kl: float | None = None
     """Stop the epochs of an iteration early once the approximate KL exceeds this."""

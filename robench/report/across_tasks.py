@@ -1,4 +1,4 @@
-"""The statistics across tasks of a report (issue 15): per-task normalised scores, IQM, mean,
+"""The statistics across tasks of a report: per-task normalised scores, IQM, mean,
 P(improvement over DR-G) and performance profiles with stratified-bootstrap CIs, built on the
 pure estimators of :mod:`robench.aggregate`."""
 

@@ -32,7 +32,7 @@ def print_fitted(
     A value column too wide to fit beside the keys even alone (a sentence, such as a claim's
     per-task verdict) is the one that wraps, between words, so that no cell loses characters.
     ``justify``: per column, ``left`` or ``right``. The title and caption are lines of their
-    own at the console's width (at the table's, they wrapped mid-phrase: issue 37)."""
+    own at the console's width (at the table's, they wrapped mid-phrase)."""
     from rich.table import Table
 
     def build(columns: list[int], wrap: bool = False) -> Table:

@@ -70,7 +70,7 @@ def _caption(name: str, report: Report) -> str:
             words = FIGURE_CAPTIONS[prefix]
             a = report.aggregate
             if prefix == "aggregate" and "min_runs" in a and len(a) and (a["min_runs"] < 2).all():
-                # no interval is drawn: say why rather than promise one (issue 37)
+                # no interval is drawn: say why rather than promise one
                 words = words.replace(
                     "with 95% CIs", "without CIs (a task with a single run adds no spread)"
                 )

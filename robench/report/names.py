@@ -66,7 +66,7 @@ def ordered(values, order) -> list[str]:
 
 def without_uor(title: str) -> str:
     """A table or figure title without its words on the k of UOR methods, for a report that
-    has none (issue 37: "(UOR methods trained at k = 0; paper Table 3)" in a suite without)."""
+    has none (a suite without them once read "(UOR methods trained at k = 0; paper Table 3)")."""
     import re
 
     title = re.sub(r" \(UOR[^;)]*\)", "", title)  # "(UOR at k = 21)" whole

@@ -2,9 +2,8 @@
 curves, episode-weight diagnostics. Each plotting function also returns the numbers it drew, so
 tests can check them.
 
-The aggregate figures across tasks (issue 15: performance profiles, interval estimates,
-probability of improvement) draw what :mod:`robench.aggregate` computed, and return the path
-they wrote."""
+The aggregate figures across tasks (performance profiles, interval estimates, probability of
+improvement) draw what :mod:`robench.aggregate` computed, and return the path they wrote."""
 
 from __future__ import annotations
 
@@ -249,7 +248,7 @@ def plot_training_curves(report: Report, task: str, out: str | Path) -> dict:
 
 def steps_axis(ax) -> None:
     """An env-steps x axis with at most five ticks, labelled ``10k``, ``1.2M``: twelve full
-    numbers ran together on a panel a third of a figure wide ("10000120001400", issue 37)."""
+    numbers ran together on a panel a third of a figure wide ("10000120001400")."""
     from matplotlib.ticker import FuncFormatter, MaxNLocator
 
     def compact(x: float, _pos) -> str:
@@ -387,7 +386,7 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
     ax.plot(ks, (2 * ks + 1) / (ks + 1) ** 2, color="black", label="rule, n → ∞: (2k+1)/(k+1)²")
     sizes = sorted({n for rows in points.values() for _, _, n in rows if n > 1})
     # one legend entry for the rule at every round size, not one black line per size that
-    # all look alike (issue 37: seven of them); the sizes are in the markers' labels
+    # all look alike (a figure once had seven); the sizes are in the markers' labels
     for j, n in enumerate(sizes):
         ax.plot(
             ks,
@@ -436,7 +435,7 @@ def plot_ess_by_k(report: Report, out: str | Path) -> dict:
 
 
 # ---------------------------------------------------------------------------------------------
-# aggregate figures across tasks (issue 15), drawn from robench.aggregate's results
+# aggregate figures across tasks, drawn from robench.aggregate's results
 
 
 def _method_label(method: str) -> str:
@@ -542,7 +541,7 @@ def _no_ci_words(with_ci: np.ndarray) -> str:
 
 def _pad_x(ax, values: np.ndarray) -> None:
     """x limits 8% of the span beyond the smallest and largest value, so that no marker sits
-    on the frame or falls off it (issue 37: the lowest method's tick disappeared)."""
+    on the frame or falls off it (without the room, the lowest method's tick disappeared)."""
     values = values[np.isfinite(values)]
     if values.size == 0:
         return

@@ -143,7 +143,7 @@ def _planned(root: Path, suite: str, trials: pd.DataFrame) -> tuple[pd.DataFrame
 
 def _overshoot_note(done: pd.DataFrame, manifest: dict[str, Any] | None) -> str | None:
     """How far the finished trials of an env-step budget went past it (the last iteration
-    runs whole, issue 37): the median and the most, or None when none went past."""
+    runs whole): the median and the most, or None when none went past."""
     if manifest is None:
         return None
     past = []
@@ -188,8 +188,8 @@ def _current_versions(spec: dict[str, Any]) -> str | None:
 def _stale_note(done: pd.DataFrame, manifest: dict[str, Any] | None) -> str | None:
     """The finished trials whose declared versions are not the current ones for their method
     and task, or unknown, with what they ran under; None when there are none. Versions that
-    differ between methods are no news (issue 37: a fresh store of UOR at method version 1
-    beside baselines at 0 was said to mix two sets): only a trial `robench run --rerun-stale`
+    differ between methods are no news (a fresh store of UOR at method version 1 beside
+    baselines at 0 was once said to mix two sets): only a trial `robench run --rerun-stale`
     would retrain is."""
     if manifest is None:
         return None
@@ -387,7 +387,7 @@ class Report:
     ) -> list[str]:
         """Every method whose mean ties the highest in a column, in the report's order: ties
         as ``same`` writes a mean (a table passes its own format, so that two cells that read
-        alike are both marked; issue 37: of three methods at 1000.0 only the first was)."""
+        alike are both marked: of three methods at 1000.0, only the first once was)."""
         t = self._in(self.table, None)
         t = t[(t.metric == metric) & (t.task == task) & (t["n"] > 0)]
         if t.empty:

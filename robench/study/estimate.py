@@ -17,7 +17,7 @@ as fast as one core here.
 The training rate is that of the calibration's second and third iterations: its set-up and
 first iteration (building the envs, the first update, warming caches) cost a long trial next
 to nothing, and counted in a calibration of two iterations they made the rate 1.4–1.8 times
-too slow (issue 37; measured back to back on Half Cheetah, 2 busy cores: the old calibration
+too slow (measured back to back on Half Cheetah, 2 busy cores: the old calibration
 8,455 env steps/s against 12,171 for a 200k-step trial of 100-block DB-UOR iterations; this
 one 12,922–13,045 against 13,443). What remains is a cost per iteration that a calibration's
 8,000-step iterations pay more often than a trial's larger ones: a few per cent long.
@@ -62,7 +62,7 @@ half of it)."""
 CALIBRATION_ITERATIONS = 3
 """Iterations of a calibration's training; the first is left out of the rate."""
 CALIBRATION_PROTOCOL = 2
-"""Part of the cache key: 2 measures the rate after the first iteration (1, before issue 37,
+"""Part of the cache key: 2 measures the rate after the first iteration (1, the old protocol,
 over the whole of two), so that a cache of the old, slower figures is measured again."""
 CALIBRATION_TEST_SIZE = 8
 """Test environments of a calibration's evaluation."""

@@ -1,4 +1,4 @@
-"""Starting and joining Ray without opening it to others (issue 39).
+"""Starting and joining Ray without opening it to others.
 
 - **A local instance** (``--executor ray`` without ``--address``) listens on loopback only. Ray's
   gRPC servers (GCS, raylet, object manager, every worker) bind all interfaces unless the node's

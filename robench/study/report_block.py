@@ -1,7 +1,7 @@
 """The settings of ``robench report`` that a suite may carry: its ``report:`` block.
 
 A suite YAML's ``report:`` block names the two references that normalise each task's scores
-for the statistics across tasks (issue 15); ``robench report --ref`` sets the same on the
+for the statistics across tasks; ``robench report --ref`` sets the same on the
 command line. Parsing lives here, below both :mod:`robench.study.suite` (which checks the block when
 the suite is loaded) and :mod:`robench.report` (which uses the references), so that the suite
 never imports the report. Nothing here enters a trial spec: no trial id depends on it.

@@ -263,8 +263,8 @@ class Suite:
 
         Raises:
             SuiteError: a value that no trial has, or no trial that has them all (a filter
-                that selects nothing is a typo far more often than a wish to run nothing,
-                issue 37); the message names the value the suite lacks, with the closest it
+                that selects nothing is a typo far more often than a wish to run nothing);
+                the message names the value the suite lacks, with the closest it
                 has, or says that only the combination is empty.
         """
 
@@ -617,7 +617,7 @@ def _ks(name: str, base, ks: Any, where: str) -> list:
     ks = [base.config.k] if ks is None else ks
     ks = ks if isinstance(ks, list) else [ks]
     if not ks or not all(is_number(k) for k in ks):
-        # say what was written, not the list it was wrapped in (issue 37: `k: "1"` read
+        # say what was written, not the list it was wrapped in (`k: "1"` once read
         # "got ['1']"), and that a quoted number is a string
         quoted = [k for k in ks if isinstance(k, str) and _is_number(k)]
         hint = ""
