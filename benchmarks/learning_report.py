@@ -4,7 +4,8 @@
 (``learning-all-DATE.json``), so ``python benchmarks/learning.py --report-only --out FILE``
 rebuilds the text, the figure and the docs table from a finished or half-finished file.
 Computing (:func:`summarise`, :func:`compare`, :func:`pace`) and rendering (:func:`render_text`,
-:func:`docs_table`, :func:`plot_curves`) live apart (STYLE.md §7).
+:func:`docs_table`, :func:`plot_curves`) live apart: pure functions compute the numbers, so
+that tests check them without drawing anything, and the views call them.
 """
 
 from __future__ import annotations
