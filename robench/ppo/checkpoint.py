@@ -26,6 +26,7 @@ __all__ = ["FORMAT", "CheckpointError", "dumps", "loads"]
 
 FORMAT = "robench-checkpoint-1"
 ARRAYS = ("flat", "adam_m", "adam_v", "obs_mean", "obs_var")
+"""The arrays of a checkpoint under Adam (another optimiser names its own state)."""
 
 
 class CheckpointError(ValueError):
@@ -57,7 +58,6 @@ def loads(data: bytes, trial_id: str | None = None, source_hash: str | None = No
         raise CheckpointError(
             f"written by other robench source ({meta.get('source_hash')}, now {source_hash})"
         )
-    for name in ("flat", "adam_m", "adam_v"):
-        if name not in arrays:
-            raise CheckpointError(f"not a robench checkpoint (no {name})")
+    if "flat" not in arrays:  # the optimiser's own state is checked where it loads
+        raise CheckpointError("not a robench checkpoint (no flat)")
     return {"meta": meta, "arrays": arrays}

@@ -60,6 +60,10 @@ class PPOConfig:
     lr_schedule: Literal["constant", "linear"] = "constant"
     """``linear``: both learning rates decay linearly to 0 over the budget (rl-zoo's MuJoCo
     setting); ``constant``: fixed."""
+    optimizer: str = "adam"
+    """The optimiser of both networks, a name of :data:`robench.ppo.optim.OPTIMIZERS`: ``adam``
+    (as SB3's PPO) or ``sgd`` (momentum 0.9). Left out of the trial id while it is ``adam``,
+    so every id from before it existed stays the same."""
     normalize_reward: bool = True
     """Divide rewards by the running std of the discounted return before the critic and the
     advantages see them (SB3 ``VecNormalize(norm_reward=True)``, Gymnasium
@@ -139,7 +143,10 @@ class PPOConfig:
                 "advantage_norm must be " + ", ".join(map(repr, ADVANTAGE_NORMS)) + " or null",
             ),
         ]
+        from robench.ppo.optim import OPTIMIZERS
+
         choices = {  # a field of a few named values: "x must be 'a' or 'b'"
+            "optimizer": tuple(OPTIMIZERS),
             "activation": ("tanh", "relu"),
             "grad_clip": ("global", "per_network"),
             "lr_schedule": ("constant", "linear"),
@@ -172,6 +179,8 @@ class PPOConfig:
         d["advantage_scope"] = "minibatch" if norm == "minibatch" else "batch"
         if norm in ADVANTAGE_RULES:
             d["advantage_norm"] = norm
+        if d["optimizer"] == "adam":  # the default before the field existed: ids unchanged
+            del d["optimizer"]
         return d
 
     @staticmethod

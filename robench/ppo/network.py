@@ -430,5 +430,11 @@ class Adam:
         tmp2 /= tmp
         self.params -= tmp2
 
-    def state(self) -> dict:
-        return {"m": self.m.copy(), "v": self.v.copy(), "t": self.t}
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        """``(arrays, scalars)`` of a checkpoint (:class:`robench.ppo.optim.Optimizer`)."""
+        return {"adam_m": self.m.copy(), "adam_v": self.v.copy()}, {"adam_t": self.t}
+
+    def load_state(self, arrays, meta) -> None:
+        """Continue from :meth:`state`'s."""
+        self.m[...], self.v[...] = arrays["adam_m"], arrays["adam_v"]
+        self.t = int(meta["adam_t"])

@@ -181,8 +181,12 @@ def _restore(run: _Run, resume: dict[str, Any]) -> None:
     policy, optimizer = run.policy, run.optimizer
     meta, arrays = resume["meta"], resume["arrays"]
     policy.net.flat[...] = arrays["flat"]
-    optimizer.m[...], optimizer.v[...] = arrays["adam_m"], arrays["adam_v"]
-    optimizer.t = int(meta["adam_t"])
+    try:
+        optimizer.load_state(arrays, meta)
+    except KeyError as exc:
+        from robench.ppo.checkpoint import CheckpointError
+
+        raise CheckpointError(f"not a checkpoint of this optimiser (no {exc})") from None
     if policy.obs_rms is not None:
         policy.obs_rms.mean, policy.obs_rms.var = arrays["obs_mean"], arrays["obs_var"]
         policy.obs_rms.count = float(meta["obs_count"])
@@ -200,13 +204,14 @@ def _state(run: _Run) -> dict[str, Any]:
     """The whole training state at an iteration boundary (:mod:`robench.ppo.checkpoint`)."""
     rms = run.reward_scale.rms
     obs = run.policy.obs_rms
+    opt_arrays, opt_meta = run.optimizer.state()
     return {
         "meta": {
             "iteration": run.iteration,
             "env_steps": run.steps,
             "episodes": run.episodes,
             "wall_s": time.perf_counter() - run.t0,
-            "adam_t": run.optimizer.t,
+            **opt_meta,
             "obs_count": None if obs is None else obs.count,
             "reward_rms": [float(rms.mean), float(rms.var), float(rms.count)],
             "rng": {name: rng.bit_generator.state for name, rng in run.rngs.items()},
@@ -215,8 +220,7 @@ def _state(run: _Run) -> dict[str, Any]:
         },
         "arrays": {
             "flat": run.policy.net.flat.copy(),
-            "adam_m": run.optimizer.m.copy(),
-            "adam_v": run.optimizer.v.copy(),
+            **opt_arrays,
             "obs_mean": None if obs is None else obs.mean.copy(),
             "obs_var": None if obs is None else obs.var.copy(),
         },

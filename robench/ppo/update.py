@@ -4,11 +4,15 @@ episode's weight, and a critic fitted on the kept samples."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from robench.ppo.config import PPOConfig
-from robench.ppo.network import ActorCritic, Adam
+from robench.ppo.network import ActorCritic
+
+if TYPE_CHECKING:
+    from robench.ppo.optim import Optimizer
 
 __all__ = [
     "UpdateStats",
@@ -32,10 +36,13 @@ class UpdateStats:
     gradient_steps: int
 
 
-def make_optimizer(net: ActorCritic, config: PPOConfig) -> Adam:
-    """Adam over all parameters with the actor's and the critic's learning rates."""
+def make_optimizer(net: ActorCritic, config: PPOConfig) -> Optimizer:
+    """``config.optimizer`` (Adam by default) over all parameters, with the actor's and the
+    critic's learning rates."""
+    from robench.ppo import optim
+
     lr = np.where(net.is_actor(), config.actor_lr, config.critic_lr)
-    return Adam(net.flat, lr, eps=1e-5)
+    return optim.make(config.optimizer, net.flat, lr)
 
 
 def sample_weights(batch, episode_weights: np.ndarray) -> np.ndarray:
@@ -126,7 +133,7 @@ def clip_gradient(grad: np.ndarray, max_norm: float, actor_mask: np.ndarray | No
 
 def update(
     net: ActorCritic,
-    optimizer: Adam,
+    optimizer: Optimizer,
     batch,
     advantages: np.ndarray,
     returns: np.ndarray,
