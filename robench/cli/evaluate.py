@@ -28,6 +28,7 @@ def _floats(flag: str, text: str) -> tuple[float, ...]:
 def evaluate_command(
     policies: list[str] = typer.Argument(
         ...,
+        metavar="policy",
         help="What to score: a trial folder, a store or suite folder (every finished trial "
         "in it), a policy.npz, an SB3 .zip, or module:function (or file.py:function) from "
         "observations to actions.",
