@@ -346,5 +346,6 @@ def test_source_hash_covers_what_computes_results_only():
 
     names = {name for name, _ in source_files()}
     assert {"ppo/trainer.py", "stepping.py", "evaluate.py", "uor.py", "mujoco_batch.py"} <= names
-    assert not {n for n in names if n.split("/")[0] in ("study", "report", "cli")}
-    assert {"aggregate.py", "record.py", "testing.py", "folder.py", "spec.py"} <= names
+    assert not {n for n in names if n.split("/")[0] in ("stats", "study", "report", "cli")}
+    assert {"record.py", "testing.py", "folder.py", "spec.py"} <= names
+    assert "aggregate.py" not in names  # the report's statistics void no checkpoint

@@ -30,8 +30,10 @@ def add_aggregates(
     references: References | None,
     seed: int,
     reps: int,
+    build=None,
 ) -> None:
-    """Fill in the report's statistics across tasks (see :class:`~robench.report.tables.Report`)."""
+    """Fill in the report's statistics across tasks (see :class:`~robench.report.tables.Report`).
+    ``build`` builds another suite's report, for a budget effect's early suite."""
     suite = str(report.planned["suite"].iloc[0])
     root = Path(root)
     if (root / "suite.json").exists():  # given the suite's own folder
@@ -97,7 +99,7 @@ def add_aggregates(
         from robench.report.claims import assess_claims, claims_coverage
 
         claims = assess_claims(
-            report, refs.claims, references=refs, reps=reps, seed=seed, root=root
+            report, refs.claims, references=refs, reps=reps, seed=seed, root=root, build=build
         )
         claims.attrs["quotes"] = {c.name: (c.quote, c.source) for c in refs.claims if c.quote}
         claims.attrs["coverage"] = claims_coverage(report, refs.claims, seed=seed)

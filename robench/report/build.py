@@ -116,5 +116,5 @@ def build_report(
     report.notes += entropy_warnings(report.diagnostics)
     report.provenance = trial_provenance(planned)
     if aggregate:
-        add_aggregates(report, root, specs, references, seed, n_resamples)
+        add_aggregates(report, root, specs, references, seed, n_resamples, build=build_report)
     return report

@@ -396,18 +396,18 @@ def _k_effect_rows(
     return rows
 
 
-def _early_report(report: Report, claim: Claim, root, references: References | None, reps, seed):
-    """The ``early_suite`` store's report on the same tasks, or None where it is absent."""
+def _early_report(report: Report, claim: Claim, root, references: References | None, reps, seed,
+                  build=None):  # fmt: skip
+    """The ``early_suite`` store's report on the same tasks (by ``build``, the report's own
+    builder), or None where it is absent."""
     from pathlib import Path
 
-    from robench.report.build import build_report
-
-    if root is None or not (Path(root) / str(claim.early_suite)).is_dir():
+    if build is None or root is None or not (Path(root) / str(claim.early_suite)).is_dir():
         return None
     # the same references, without the claims (the early store's report assesses none)
     refs = None if references is None else References(references.low, references.high,
                                                        references.tasks)  # fmt: skip
-    return build_report(
+    return build(
         root, claim.early_suite, seed=seed, n_resamples=reps, references=refs,
         tasks=list(report.tasks),
     )  # fmt: skip
@@ -481,7 +481,8 @@ def _change_row(claim, test_set, method, rival, role, late, early, streams, reps
     }  # fmt: skip
 
 
-def _budget_effect_rows(report, claim, references, root, reps, seed, min_runs) -> list[dict]:
+def _budget_effect_rows(report, claim, references, root, reps, seed, min_runs,
+                        build=None) -> list[dict]:  # fmt: skip
     """Per method and comparator: the change with the budget on the held-out curve, and per
     test set against the early store's trials of the same seeds."""
     rows = []
@@ -495,7 +496,7 @@ def _budget_effect_rows(report, claim, references, root, reps, seed, min_runs) -
                 args = (claim, "held-out", method, rival, f"held-out {share} → end", late, early,
                         (stream, stream))  # fmt: skip
                 rows.append({**_change_row(*args, reps), "_refine": partial(_change_row, *args)})
-    before = _early_report(report, claim, root, references, reps, seed)
+    before = _early_report(report, claim, root, references, reps, seed, build)
     if before is None or before.normalised.empty:
         return rows
     seeds = _seeds_of(report)
@@ -571,6 +572,7 @@ def assess_claims(
     min_runs: int = 2,
     root=None,
     resolve: bool = True,
+    build=None,
 ) -> pd.DataFrame:
     """One row per claim, test set, claimant method and comparator role
     (:data:`CLAIM_COLUMNS`), with Holm's correction over all of them; the per-task rows in
@@ -583,6 +585,7 @@ def assess_claims(
     report's normalised scores are taken as given. Intervals are 95%, from ``reps``
     stratified-bootstrap replicates seeded per row (the same store gives the same table).
     ``root``: the results folder, where a ``budget effect`` finds its ``early_suite``.
+    ``build``: the report's builder (``build_report``, passed in), for an ``early_suite``.
     ``resolve``: draw a row again with :data:`FINE_REPS` where a p-value of it lies at the
     first draw's floor (False: every row as first drawn, to show what the redraw changed)."""
     if min_runs < 1:
@@ -596,7 +599,8 @@ def assess_claims(
             per_seed += _k_effect_rows(report, claim, reps, seed, per_seed=True)
             continue
         if claim.kind == "budget effect":
-            rows += _budget_effect_rows(report, claim, references, root, reps, seed, min_runs)
+            rows += _budget_effect_rows(report, claim, references, root, reps, seed, min_runs,
+                                        build)  # fmt: skip
             continue
         chosen = None
         if claim.comparator == "strongest" and claim.select == "validation":

@@ -260,11 +260,11 @@ def plot_claims(table: pd.DataFrame, out, *, labels=None, title: str | None = No
         if r.threshold < 0:  # a not-worse claim's margin
             ax.vlines(r.threshold, yi - 0.4, yi + 0.4, color="grey", ls=":", lw=1)
     ax.axvline(0.0, color="black", lw=0.8)
-    from robench.report.render import metric_name
+    from robench.stats.registry import metric as registered
 
     names = [
         f"{labels.get(r.method, r.method)} vs {labels.get(r.comparator, r.comparator)}, "
-        f"{metric_name(r.metric)}, {r.test_set}"
+        f"{registered(r.metric).label}, {r.test_set}"
         for r in table.itertuples()
     ]
     ax.set_yticks(y, names, fontsize=8)
