@@ -151,7 +151,7 @@ def evaluate_command(
     for flag, given in (("--figure", figure), ("--video", video)):
         if given is not None and len(trials) + len(others) != 1:
             fail(f"{flag}: one policy at a time")
-    results = _score(trials, others, task, options, workers or os.cpu_count() or 1, fmt,
+    results = _score(trials, others, task, options, workers or os.cpu_count() or 1,
                      algo, vecnormalize)  # fmt: skip
     if figure is not None:
         _figure(results[0], figure)
@@ -185,7 +185,7 @@ def _sources(policies: list[str]) -> tuple[list[Path], list[str]]:
     return trials, others
 
 
-def _score(trials, others, task_name, options, workers, fmt, algo, vecnormalize) -> list[dict]:
+def _score(trials, others, task_name, options, workers, algo, vecnormalize) -> list[dict]:
     from robench.registry import UnknownNameError
     from robench.study.agents import AgentError, load_agent
     from robench.study.scoring import evaluate_policy
@@ -212,11 +212,11 @@ def _score(trials, others, task_name, options, workers, fmt, algo, vecnormalize)
             except ValueError as exc:
                 fail(f"{source}: {exc}")
     if trials:
-        results.extend(_score_trials(trials, options, workers, fmt))
+        results.extend(_score_trials(trials, options, workers))
     return results
 
 
-def _score_trials(trials: list[Path], options, workers: int, fmt: str) -> list[dict]:
+def _score_trials(trials: list[Path], options, workers: int) -> list[dict]:
     """Many trials on ``workers`` processes: a progress bar on a terminal, a line per trial
     on stderr in a pipe (stdout keeps the table, CSV or JSON)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn

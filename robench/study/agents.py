@@ -24,7 +24,7 @@ import json
 import sys
 import zipfile
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -70,7 +70,6 @@ class Agent:
     obs_dim: int | None = None
     act_dim: int | None = None
     trial: Path | None = None
-    _deterministic: bool = field(default=True, repr=False)
 
     @property
     def runner(self):
@@ -213,7 +212,7 @@ def _sb3(path: Path, source: str, algo, vecnormalize, deterministic: bool) -> Ag
         return np.asarray(action, dtype=np.float64).reshape(len(raw), -1)
 
     return Agent(source, "sb3", act=act, obs_dim=int(np.prod(obs_space.shape)),
-                 act_dim=int(act_space.shape[0]), _deterministic=deterministic)  # fmt: skip
+                 act_dim=int(act_space.shape[0]))  # fmt: skip
 
 
 def _vecnormalize(path) -> tuple[np.ndarray, np.ndarray, float]:

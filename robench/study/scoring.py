@@ -53,8 +53,7 @@ class TestSetRun:
         seed: The evaluation seed (initial states; action noise when not deterministic).
         deterministic: The mean action (True) or sampled actions.
         num_envs: Envs stepped side by side (it orders the action noise when sampling).
-        size: The number of environments drawn.
-        draw_seed: The seed the set was drawn with.
+        size: The number of environments drawn (with ``seed``).
     """
 
     task: str
@@ -65,7 +64,6 @@ class TestSetRun:
     deterministic: bool
     num_envs: int
     size: int
-    draw_seed: int
 
     __test__ = False  # not a pytest class, despite the name
 
@@ -85,7 +83,6 @@ class TestSetRun:
             deterministic=bool(deterministic),
             num_envs=int(num_envs),
             size=int(size),
-            draw_seed=int(seed),
         )
 
     @property
@@ -106,8 +103,7 @@ class TestSetRun:
     @property
     def key(self) -> str:
         """12 hex digits of the SHA-256 of :attr:`definition`'s canonical JSON."""
-        text = json.dumps(self.definition, sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:12]
+        return _key(self.definition)
 
     def param_dicts(self) -> list[dict[str, float]]:
         return [dict(p) for p in self.params]
@@ -154,23 +150,10 @@ def trial_test_set(trial, name: str, size: int | None = None) -> TestSetRun:
 
 
 def write_run(trial_dir: Path, run: TestSetRun, frame: pd.DataFrame, extra: dict) -> Path:
-    """Store one evaluation beside a trial, atomically (the folder appears complete or not
-    at all); returns its folder. An evaluation already there is left as it is."""
-    out = Path(trial_dir) / EVALUATIONS / run.key
-    if (out / "run.json").exists():
-        return out
-    tmp = out.with_name(f".{run.key}.tmp{os.getpid()}")
-    tmp.mkdir(parents=True, exist_ok=True)
-    frame.to_csv(tmp / "eval.csv", index=False)
+    """Store one test set's evaluation beside a trial (:func:`_write_record`); returns its
+    folder."""
     record = {"key": run.key, "definition": run.definition, "size": run.size, **extra}
-    (tmp / "run.json").write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
-    try:
-        os.replace(tmp, out)
-    except OSError:  # another process stored the same evaluation first
-        import shutil
-
-        shutil.rmtree(tmp, ignore_errors=True)
-    return out
+    return _write_record(trial_dir, run.key, record, frame, "eval.csv")
 
 
 def stored_runs(trial_dir: Path) -> list[dict[str, Any]]:
@@ -273,20 +256,23 @@ def _stored(folder: Path | None, key: str) -> dict | None:
         return None
 
 
-def _write_record(folder: Path, key: str, record: dict, csv: pd.DataFrame, name: str) -> None:
+def _write_record(folder: Path, key: str, record: dict, csv: pd.DataFrame, name: str) -> Path:
+    """``run.json`` and the CSV ``name`` into ``evaluations/KEY/``, atomically (the folder
+    appears complete or not at all); one already there is left as it is."""
     out = Path(folder) / EVALUATIONS / key
     if (out / "run.json").exists():
-        return
+        return out
     tmp = out.with_name(f".{key}.tmp{os.getpid()}")
     tmp.mkdir(parents=True, exist_ok=True)
     csv.to_csv(tmp / name, index=False)
     (tmp / "run.json").write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
     try:
         os.replace(tmp, out)
-    except OSError:
+    except OSError:  # another process stored the same evaluation first
         import shutil
 
         shutil.rmtree(tmp, ignore_errors=True)
+    return out
 
 
 def evaluate_policy(agent, task, options: EvaluateOptions, trial=None) -> dict[str, Any]:
@@ -324,6 +310,7 @@ def evaluate_policy(agent, task, options: EvaluateOptions, trial=None) -> dict[s
     if trial is not None:
         out.update(trial_id=trial.id, method=trial.spec.method, seed=trial.spec.seed, k=trial.k)
     frames: dict[str, pd.DataFrame] = {}
+    keys: dict[str, str] = {}
     provenance = {"source": agent.source, "numeric_platform": numeric.platform_id()}
     wanted = list(names)
     if (options.mesh or options.search) and IN_RANGE not in wanted:
@@ -338,23 +325,16 @@ def evaluate_policy(agent, task, options: EvaluateOptions, trial=None) -> dict[s
             frame = run.run(agent.runner, task)
             if folder is not None:
                 write_run(folder, run, frame, {"kind": "test set", "provenance": provenance})
-        frames[name] = frame
+        frames[name], keys[name] = frame, run.key
         if name in names:
             out["sets"][name] = score_summary(frame["return"], options.ks, options.cvar)
             out["sets"][name]["key"] = run.key
     if options.mesh or options.search:
         out["worst"] = _worst(agent, task, options, frames[IN_RANGE], folder, deterministic,
-                              num_envs, provenance, in_range_key=run_key(task, size, seed,
-                              episodes, deterministic, num_envs))  # fmt: skip
+                              num_envs, provenance, in_range_key=keys[IN_RANGE])  # fmt: skip
         out["in_range_worst10"] = score_summary(frames[IN_RANGE]["return"])["worst10"]
         out["in_range_min"] = float(frames[IN_RANGE]["return"].min())
     return out
-
-
-def run_key(task, size, seed, episodes, deterministic, num_envs) -> str:
-    from robench.task import IN_RANGE
-
-    return TestSetRun.draw(task, IN_RANGE, size, seed, episodes, deterministic, num_envs).key
 
 
 def _own_eval(folder, trial, size, seed, episodes, deterministic, num_envs) -> dict:

@@ -21,7 +21,6 @@ selection itself, so the worst parameters found are **re-evaluated on fresh epis
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -254,8 +253,3 @@ def search_worst(
         _fresh(agent, task, params, fresh, seed, deterministic, num_envs),
         str(frame.loc[worst, "source"]), len(rows), len(rows) * episodes, frame,
     )  # fmt: skip
-
-
-def mesh_size(points: int, dim: int) -> int:
-    """Candidates of a mesh (for estimates and refusals of absurd meshes)."""
-    return int(math.pow(points, dim))
