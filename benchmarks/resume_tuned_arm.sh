@@ -28,8 +28,22 @@ if [ -n "$changed" ]; then
   echo "the worktree's code differs from $FIXED ($changed …): its trials would not be the arm's" >&2
   exit 2
 fi
-# the store as main has it, when main's is newer (a session merged it and this branch is new)
-if [ -d "$MAIN/$STORE" ] && [ "$MAIN/$STORE/optuna.db" -nt "$STORE/optuna.db" ]; then
+# the store as main has it, when main's holds more (a session merged it and this branch is
+# new): more finished trials, or as many and more finished tuning trials. Never by file
+# times: a checkout lays every file anew, and a newer-looking older store once replaced two
+# finished trials.
+held() {  # "DONE-count tuning-trials" of the store $1
+  local done tuning=0
+  done=$( (find "$1" -name DONE 2>/dev/null || true) | wc -l)
+  if [ -f "$1/optuna.db" ]; then
+    tuning=$(python3 -c "import sqlite3,sys; print(sqlite3.connect(sys.argv[1]).execute(\"select count(*) from trials where state='COMPLETE'\").fetchone()[0])" "$1/optuna.db")
+  fi
+  echo "$done $tuning"
+}
+if [ -d "$MAIN/$STORE" ] && read -r mine_done mine_tuning < <(held "$STORE") \
+    && read -r main_done main_tuning < <(held "$MAIN/$STORE") \
+    && { [ "$main_done" -gt "$mine_done" ] \
+         || { [ "$main_done" -eq "$mine_done" ] && [ "$main_tuning" -gt "$mine_tuning" ]; }; }; then
   rm -rf "$STORE" && mkdir -p "$(dirname "$STORE")" && cp -a "$MAIN/$STORE" "$STORE"
   git add -A -- "$STORE" && git commit -q -m "tuned-hopper: the store as main has it" -- "$STORE" || true
 fi
