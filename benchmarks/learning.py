@@ -129,14 +129,20 @@ CHECKS = {
 }
 
 
+def plain_env(task: str, env: dict | None = None):
+    """The plain v5 env of ``task``'s current version (its keywords: Ant v1 leaves out the
+    contact forces) with the ``env`` keywords on top: what both sides train and are scored on."""
+    import gymnasium as gym
+
+    return gym.make(GYM_IDS[task], **{**robench.make_task(task).plain_gym_kwargs, **(env or {})})
+
+
 def evaluate_returns(
     task: str, act, seed: int, episodes: int = 10, env: dict | None = None
 ) -> list[float]:
-    """Returns of ``episodes`` deterministic episodes on the plain env (made with the ``env``
-    keywords), from reset seeds ``10_000 + 100 * seed + i``: the same states for both sides."""
-    import gymnasium as gym
-
-    env = gym.make(GYM_IDS[task], **(env or {}))
+    """Returns of ``episodes`` deterministic episodes on the plain env (:func:`plain_env`),
+    from reset seeds ``10_000 + 100 * seed + i``: the same states for both sides."""
+    env = plain_env(task, env)
     returns = []
     for i in range(episodes):
         obs, _ = env.reset(seed=10_000 + 100 * seed + i)
@@ -224,6 +230,7 @@ def _result(side, task, seed, budget, env_steps, clock, curve: EvalCurve, **extr
     return {
         "side": side,
         "task": task,
+        "task_id": robench.make_task(task).id,  # the version both sides' envs were made at
         "seed": seed,
         "budget_env_steps": budget,
         "env_steps": int(env_steps),
@@ -301,7 +308,6 @@ def run_robench(
 
 
 def run_sb3(task: str, seed: int, steps: int, protocol: Protocol, env: dict | None = None) -> dict:
-    import gymnasium as gym
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -312,9 +318,7 @@ def run_sb3(task: str, seed: int, steps: int, protocol: Protocol, env: dict | No
     curve = EvalCurve(task, seed, steps, protocol, env)
     clock = Clock()
     # Monitor only records the raw episode returns (the training curve); it changes nothing
-    vec = VecNormalize(
-        DummyVecEnv([lambda: Monitor(gym.make(GYM_IDS[task], **(env or {})))]), gamma=0.99
-    )
+    vec = VecNormalize(DummyVecEnv([lambda: Monitor(plain_env(task, env))]), gamma=0.99)
     model = PPO(
         "MlpPolicy",
         vec,

@@ -19,6 +19,9 @@ GYM_NAMES = {
     "inverted-pendulum": "InvertedPendulum",
 }
 MAX_EPISODE_STEPS = {"reacher": 50}
+GYM_VERSIONS = {"ant": (0, 1)}
+"""The versions each built-in task builds (``robench/Ant-v0`` and ``robench/Ant-v1``), where
+there is more than version 0."""
 
 
 def make(task: str, **kwargs: Any):
@@ -37,12 +40,13 @@ def register_envs() -> None:
     from gymnasium.envs.registration import register, registry
 
     for task, stem in GYM_NAMES.items():
-        env_id = f"robench/{stem}-v0"
-        if env_id in registry:
-            continue
-        register(
-            id=env_id,
-            entry_point="robench._gym:make",
-            kwargs={"task": task},
-            max_episode_steps=MAX_EPISODE_STEPS.get(task, 1000),
-        )
+        for version in GYM_VERSIONS.get(task, (0,)):
+            env_id = f"robench/{stem}-v{version}"
+            if env_id in registry:
+                continue
+            register(
+                id=env_id,
+                entry_point="robench._gym:make",
+                kwargs={"task": f"{task}-v{version}"},
+                max_episode_steps=MAX_EPISODE_STEPS.get(task, 1000),
+            )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 from robench.registry import tasks
 from robench.task import Task
 
@@ -9,11 +11,17 @@ __all__ = ["catalogue", "list_tasks", "make_task"]
 
 
 def make_task(name: str) -> Task:
-    """The registered task called ``name`` (``"hopper"``, ``"half-cheetah"``, …).
+    """The registered task called ``name`` (``"hopper"``, ``"half-cheetah"``, …), or one at a
+    given version by its id (``"ant-v0"``: :meth:`Task.at_version`, what a stored trial
+    records).
 
     Raises:
-        robench.registry.UnknownNameError: no such task; the message suggests close names.
+        robench.registry.UnknownNameError: no such task, or no such version of it; the message
+            suggests close names.
     """
+    versioned = re.fullmatch(r"(.+)-v(\d+)", name)
+    if versioned and name not in tasks and versioned.group(1) in tasks:
+        return make_task(versioned.group(1)).at_version(int(versioned.group(2)))
     obj = tasks.get(name)
     task = obj() if isinstance(obj, type) else obj
     if not isinstance(task, Task):

@@ -158,6 +158,8 @@ class Task:
     plain_gym_id: str | None = None
     """The Gymnasium id of the unmodified env the task wraps, if any: with no params the
     task's env must be that one (the contract kit checks it). None: it wraps none."""
+    plain_gym_kwargs: Mapping[str, Any] = {}
+    """The keywords that env is made with (``gymnasium.make(plain_gym_id, **these)``)."""
 
     def make_unwrapped(
         self, params: Mapping[str, float] | None = None, **kwargs: Any
@@ -196,6 +198,26 @@ class Task:
                     "see docs/plugins.md"
                 )
         return None
+
+    def older_versions(self) -> tuple[Task, ...]:
+        """Earlier versions of this task that robench still builds, so that a stored trial of
+        one (``ant-v0``) is evaluated on what it trained on. Default: none."""
+        return ()
+
+    def at_version(self, version: int) -> Task:
+        """This task at ``version``: itself, or one of :meth:`older_versions`.
+
+        Raises:
+            UnknownNameError: no such version here; the message names those there are.
+        """
+        for task in (self, *self.older_versions()):
+            if task.version == int(version):
+                return task
+        have = ", ".join(t.id for t in (self, *self.older_versions()))
+        raise UnknownNameError(
+            f"task {self.name!r} has no version {version} here (it has {have}); a newer "
+            "robench may be needed to read it"
+        )
 
     def __repr__(self) -> str:
         return f"<Task {self.id}: {', '.join(self.space.names)}>"

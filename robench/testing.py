@@ -224,7 +224,7 @@ def check_task(task: Any, steps: int = 40) -> None:
             )
         plain_id = task.plain_gym_id
         if plain_id:
-            plain = gym.make(plain_id).unwrapped
+            plain = gym.make(plain_id, **task.plain_gym_kwargs).unwrapped
             a, b = _rollout(env, 5, None, steps), _rollout(plain, 5, None, steps)
             plain.close()
             _require(

@@ -132,6 +132,10 @@ class MujocoTask(Task):
             (``KERNELS``) that steps this robot for the rollout core; None: Gymnasium's own
             ``step`` (a task built on another XML or env class must not reuse a kernel that
             does not match it).
+        env_kwargs: Keywords of the v5 env that make this version what it is (Ant v1:
+            ``include_cfrc_ext_in_observation=False``); a caller's own keywords win.
+        older: Earlier versions robench still builds (:meth:`Task.older_versions`), each a
+            task of the same name, so that stored trials of them are evaluated as they ran.
     """
 
     def __init__(
@@ -145,6 +149,8 @@ class MujocoTask(Task):
         version: int = 0,
         terminates_early: bool = True,
         kernel: str | None = None,
+        env_kwargs: Mapping[str, Any] | None = None,
+        older: tuple[MujocoTask, ...] = (),
     ) -> None:
         super().__init__(
             name,
@@ -160,6 +166,14 @@ class MujocoTask(Task):
         self.gym_name = gym_name
         self.env_class = env_class
         self.kernel = kernel
+        self.env_kwargs = dict(env_kwargs or {})
+        for task in older:
+            if task.name != name or task.version >= self.version:
+                raise ValueError(f"task {name!r}: {task.id} is not an older version of it")
+        self._older = tuple(older)
+
+    def older_versions(self) -> tuple[MujocoTask, ...]:
+        return self._older
 
     @property
     def gym_id(self) -> str:
@@ -168,8 +182,13 @@ class MujocoTask(Task):
 
     @property
     def plain_gym_id(self) -> str:
-        """The unmodified Gymnasium env this task wraps."""
+        """The unmodified Gymnasium env this task wraps (built with :attr:`env_kwargs`)."""
         return f"{self.gym_name}-v5"
+
+    @property
+    def plain_gym_kwargs(self) -> dict[str, Any]:
+        """:attr:`env_kwargs`: the plain env of this version is v5's built with them."""
+        return dict(self.env_kwargs)
 
     def _base_class(self) -> type:
         module, _, cls = self.env_class.partition(":")
@@ -178,6 +197,7 @@ class MujocoTask(Task):
     def make_unwrapped(self, params: Mapping[str, float] | None = None, **kwargs: Any):
         """The parametric env without a time limit (what the rollout core steps)."""
         route_mujoco_warnings()
+        kwargs = {**self.env_kwargs, **kwargs}
         return _parametric_class(self._base_class())(self, params, **kwargs)
 
     def make_stepper(self, n: int, **kwargs: Any):
@@ -356,14 +376,34 @@ walker2d = MujocoTask(
     "planar biped; plain v5 friction: floor 0.7, body 0.9, both feet 1.9",
     kernel="walker2d",
 )
+_ANT_FRICTION = "plain v5 friction: 1.0 on every geom (XML density 5, scaled relatively)"
+ant_v0 = MujocoTask(
+    "ant",
+    "Ant",
+    f"{_ENVS}.ant_v5:AntEnv",
+    _density_friction_box(),
+    1000,
+    f"four-legged ant, v5's default observation (105 numbers, contact forces included); "
+    f"{_ANT_FRICTION}",
+    kernel="ant",
+)
+# Version 1 observes what the paper's Ant (Roboschool's) and Gymnasium v4's default Ant
+# observed: positions and velocities, 27 numbers, without v5's 78 contact-force numbers; and,
+# as v4 without contact forces, its reward has no contact cost. With them, PPO learns little at
+# 10^6 env steps on either side (robench 338, SB3 371); without them Ant walks (docs/learning.md).
+# Nothing it computes reads cfrc_ext any more, so it steps on the batched physics.
 ant = MujocoTask(
     "ant",
     "Ant",
     f"{_ENVS}.ant_v5:AntEnv",
     _density_friction_box(),
     1000,
-    "four-legged ant; plain v5 friction: 1.0 on every geom (XML density 5, scaled relatively)",
-    kernel="ant",
+    "four-legged ant observing positions and velocities (27 numbers, no contact forces, no "
+    f"contact cost: Gymnasium v4's default Ant); {_ANT_FRICTION}",
+    version=1,
+    kernel="ant-no-contact",
+    env_kwargs={"include_cfrc_ext_in_observation": False, "contact_cost_weight": 0.0},
+    older=(ant_v0,),
 )
 humanoid = MujocoTask(
     "humanoid",

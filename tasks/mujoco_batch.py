@@ -264,6 +264,38 @@ class AntKernel(Kernel):
         return obs, rewards - costs, ~healthy & self.terminate
 
 
+class AntNoContactKernel(AntKernel):
+    """Ant v5 built with ``include_cfrc_ext_in_observation=False`` and
+    ``contact_cost_weight=0`` (robench's Ant v1, Gymnasium v4's default Ant): ``obs = [qpos[2:],
+    qvel]`` and ``reward = forward + healthy − ctrl_cost``. v5 still adds its contact cost,
+    ``0 · Σ clip(cfrc_ext)²``, which is 0.0 exactly for the finite forces of a finite state
+    (and ``x + 0.0 == x``), so nothing here reads ``cfrc_ext`` and the robot steps on the
+    batched physics. v5's ``mj_rnePostConstraint`` writes only force quantities that no state
+    reads, so skipping it changes no step."""
+
+    fields = ("qpos", "qvel", "xpos")
+    post_constraint = False
+    physics = "batch"
+
+    @staticmethod
+    def supports(env: Any) -> bool:
+        return (
+            Kernel.supports(env)
+            and env._include_cfrc_ext_in_observation is False
+            and float(env._contact_cost_weight) == 0.0
+        )
+
+    def compute(self, g, actions, before, after):
+        qpos, qvel = g["qpos"], g["qvel"]
+        x_velocity = (after[:, 0] - before[:, 0]) / self.dt
+        state = np.concatenate((qpos, qvel), axis=1)
+        min_z, max_z = self.z_range
+        healthy = np.isfinite(state).all(axis=1) & (min_z <= qpos[:, 2]) & (qpos[:, 2] <= max_z)
+        rewards = x_velocity * self.forward_weight + healthy * self.healthy_reward
+        obs = np.concatenate((qpos[:, 2:], qvel), axis=1)
+        return obs, rewards - _ctrl_cost(self.ctrl_weight, actions), ~healthy & self.terminate
+
+
 class HumanoidKernel(Kernel):
     """Humanoid v5 (``humanoid_v5.py``): velocity of the mass centre
     ``Σ_b m_b xipos_b / Σ_b m_b`` (x, y); ``obs = [qpos[2:], qvel, cinert[1:], cvel[1:],
@@ -376,6 +408,7 @@ KERNELS: dict[str, type[Kernel]] = {
     "walker2d": Walker2dKernel,
     "half-cheetah": HalfCheetahKernel,
     "ant": AntKernel,
+    "ant-no-contact": AntNoContactKernel,
     "humanoid": HumanoidKernel,
     "reacher": ReacherKernel,
     "inverted-pendulum": InvertedPendulumKernel,

@@ -1,8 +1,8 @@
-"""Golden outputs: every method on three tasks, a short deterministic trial each, digested.
+"""Golden outputs: every method on four tasks, a short deterministic trial each, digested.
 
 A stored result belongs to the declared versions it ran under (:mod:`robench.versions`), not to
 the bytes of the source. This test is what makes that safe: it trains every registered built-in
-method on inverted pendulum, Hopper and Reacher for a few thousand env steps and compares the
+method on inverted pendulum, Hopper, Reacher and Ant for a few thousand env steps and compares the
 SHA-256 of its curve (wall-clock column aside) and of its evaluation with the golden file of
 the current versions, ``tests/golden/core-v<C>/<method>-v<M>.json`` (one entry per task id,
 which carries the task version). A refactor, a docstring or a bit-identical speed-up leaves
@@ -42,6 +42,7 @@ TASKS = {  # task: env steps of its trial
     "inverted-pendulum": 1500,
     "hopper": 2500,
     "reacher": 2400,
+    "ant": 2000,  # version 1: the batched physics without contact forces
 }
 METHODS = {  # method: small settings that still exercise its rule
     "dr-u": {"episodes_per_round": 6},

@@ -11,13 +11,18 @@ from robench.cli import app
 from robench.registry import Registry, UnknownNameError, tasks
 
 SIX = ["ant", "half-cheetah", "hopper", "humanoid", "reacher", "walker2d"]
+VERSION = {"ant": 1}  # a task at another version than 0 (Ant v1: no contact forces)
+
+
+def task_id(name: str) -> str:
+    return f"{name}-v{VERSION.get(name, 0)}"
 
 
 def test_six_tasks_are_registered_by_entry_point():
     assert set(SIX) <= set(tasks.names())
     for name in SIX:
         t = robench.make_task(name)
-        assert t.name == name and t.id == f"{name}-v0"
+        assert t.name == name and t.id == task_id(name)
         for attr in ("space", "uniform", "dist", "version", "make_env"):
             assert hasattr(t, attr)
 
@@ -67,7 +72,7 @@ def test_cli_list_shows_every_task_with_ranges():
     result = CliRunner().invoke(app, ["list", "tasks"], env={"COLUMNS": "200"})
     assert result.exit_code == 0, result.output
     for name in SIX:
-        assert f"{name}-v0" in result.output
+        assert task_id(name) in result.output
     assert "N(1000, 83.3²)" in result.output and "[0.5, 1.1]" in result.output
     assert "N(0.115, 0.005²)" in result.output  # the Reacher erratum, fixed
 
@@ -80,7 +85,7 @@ def test_cli_list_reads_at_80_columns_and_as_json():
     lines = result.output.splitlines()
     assert max(map(len, lines)) <= 80
     for name in [*SIX, "inverted-pendulum"]:  # every name whole on one line, greppable
-        assert any(line.split()[:1] == [f"{name}-v0"] for line in lines), name
+        assert any(line.split()[:1] == [task_id(name)] for line in lines), name
     for method in ("dr-u", "dr-g", "epopt", "mrpo", "db-uor", "df-uor"):
         assert any(line.split()[:1] == [method] for line in lines), method
         assert any(line.startswith(f"{method}: ") for line in lines), method

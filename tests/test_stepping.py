@@ -19,7 +19,10 @@ from robench.ppo.policy import Policy
 from robench.ppo.rollout import collect
 from robench.stepping import GymStepper, make_stepper
 
-TASKS = ["hopper", "half-cheetah", "walker2d", "ant", "humanoid", "reacher", "inverted-pendulum"]
+TASKS = [
+    "hopper", "half-cheetah", "walker2d", "ant", "ant-v0", "humanoid", "reacher",
+    "inverted-pendulum",
+]  # fmt: skip
 RTOL = 1e-12
 
 
@@ -33,10 +36,11 @@ def assert_close(fast: np.ndarray, ref: np.ndarray, what: str) -> None:
 
 
 class PlainGym:
-    """The unmodified ``<Robot>-v5`` envs as a stepper (the reference with no params)."""
+    """The unmodified ``<Robot>-v5`` envs, built with the task version's own keywords, as a
+    stepper (the reference with no params)."""
 
-    def __init__(self, gym_id: str, n: int) -> None:
-        self.envs = [gym.make(gym_id).unwrapped for _ in range(n)]
+    def __init__(self, gym_id: str, n: int, **kwargs) -> None:
+        self.envs = [gym.make(gym_id, **kwargs).unwrapped for _ in range(n)]
         self.inner = GymStepper(self.envs)
 
     def reset(self, slot, seed, params):
@@ -75,7 +79,7 @@ def test_batched_step_equals_plain_gymnasium_v5(name):
     task = robench.make_task(name)
     fast = task.make_stepper(3)
     assert type(fast).__name__ == "MujocoStepper"
-    ref = PlainGym(task.plain_gym_id, 3)
+    ref = PlainGym(task.plain_gym_id, 3, **task.plain_gym_kwargs)
     steps = run_pair(task, fast, ref, [{}, {}, {}], [11, 12, 13], np.random.default_rng(0), 300)
     assert steps >= 3 * 5
 
@@ -96,7 +100,7 @@ def test_batched_step_equals_parametric_gymnasium(name):
     run_pair(task, fast, ref, params, list(range(20, 20 + len(params))), rng, 300)
 
 
-@pytest.mark.parametrize("name", ["ant", "humanoid"])
+@pytest.mark.parametrize("name", ["ant-v0", "humanoid"])
 def test_contact_force_terms_are_exercised(name):
     """The contact-force part of the observation is non-zero in the compared episodes, so the
     equality above covers Ant's and Humanoid's contact terms."""
@@ -186,7 +190,7 @@ def test_reacher_reused_data_gives_the_fresh_episode():
         assert s1[1] == s2[1]
 
 
-@pytest.mark.parametrize("name", ["hopper", "ant"])
+@pytest.mark.parametrize("name", ["hopper", "ant", "ant-v0"])
 def test_training_is_bit_identical_through_either_stepper(name):
     """The fast path changes no result: a short training run gives the same weights."""
     from robench.method import make_method

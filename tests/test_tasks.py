@@ -47,7 +47,7 @@ def test_density_scales_mass_and_inertia(name):
         heavy_inertia[has_inertia] / light_inertia[has_inertia], 1250 / 750, rtol=1e-9
     )
     # ρ = 1000 is the nominal model's mass exactly
-    plain = gym.make(task.plain_gym_id).unwrapped.model
+    plain = gym.make(task.plain_gym_id, **task.plain_gym_kwargs).unwrapped.model
     env.reset(options={"params": {"density": 1000.0}})
     np.testing.assert_allclose(env.unwrapped.model.body_mass, plain.body_mass, rtol=1e-12)
 
@@ -133,7 +133,7 @@ def test_params_persist_through_the_episode_and_change_at_reset(name):
     # a reset without params returns to the env's own (construction) params: here, the plain env
     _, info = env.reset()
     assert info["params"] == {}
-    plain = gym.make(task.plain_gym_id).unwrapped.model
+    plain = gym.make(task.plain_gym_id, **task.plain_gym_kwargs).unwrapped.model
     np.testing.assert_array_equal(env.unwrapped.model.body_mass, plain.body_mass)
 
 
@@ -141,7 +141,7 @@ def test_params_persist_through_the_episode_and_change_at_reset(name):
 def test_no_params_is_exactly_the_plain_v5_env(name):
     task = robench.make_task(name)
     obs_r, rew_r, _ = _run(task.make_env(), seed=3, steps=120)
-    obs_p, rew_p, _ = _run(gym.make(task.plain_gym_id), seed=3, steps=120)
+    obs_p, rew_p, _ = _run(gym.make(task.plain_gym_id, **task.plain_gym_kwargs), seed=3, steps=120)
     np.testing.assert_array_equal(obs_r, obs_p)
     np.testing.assert_array_equal(rew_r, rew_p)
 
@@ -168,7 +168,8 @@ def test_check_env_plain_centre_and_corners(name):
 @pytest.mark.parametrize("name", ALL)
 def test_gymnasium_make(name):
     task = robench.make_task(name)
-    assert GYM_NAMES[name] == task.gym_name and task.gym_id == f"robench/{task.gym_name}-v0"
+    assert GYM_NAMES[name] == task.gym_name
+    assert task.gym_id == f"robench/{task.gym_name}-v{task.version}"
     centre = task.space.center()
     env = gym.make(task.gym_id, **centre)
     assert env.spec.max_episode_steps == task.max_episode_steps
@@ -238,3 +239,67 @@ def test_any_other_mujoco_warning_is_still_shown_once(caplog):
             mujoco.get_mju_user_warning()("a new warning")
     shown = [r for r in caplog.records if "a new warning" in r.getMessage()]
     assert [r.levelno for r in shown] == [logging.WARNING]
+
+
+def test_ant_v1_observes_positions_and_velocities_without_contact_cost():
+    """Ant v1 is Gymnasium v4's default Ant on the v5 model: 27 numbers (qpos[2:], qvel), and
+    a reward without contact cost: healthy + forward − ctrl, checked on a hand-built step."""
+    task = robench.make_task("ant")
+    assert task.version == 1 and task.id == "ant-v1"
+    env = task.make_env()
+    assert env.observation_space.shape == (27,)
+    obs, _ = env.reset(seed=2)
+    u = env.unwrapped
+    np.testing.assert_array_equal(obs, np.concatenate((u.data.qpos[2:], u.data.qvel)))
+    before = u.data.body(u._main_body).xpos[:2].copy()
+    action = np.full(8, 0.5)
+    _, reward, _, _, info = env.step(action)
+    x_velocity = (u.data.body(u._main_body).xpos[0] - before[0]) / u.dt
+    assert info["reward_contact"] == 0.0
+    want = (x_velocity * 1.0 + 1.0) - 0.5 * np.sum(np.square(action))
+    assert reward == pytest.approx(want, rel=1e-12, abs=1e-12)
+
+
+def test_ant_v0_is_still_built_for_its_stored_trials():
+    """Version 0 (v5's default observation, contact forces and contact cost) stays buildable
+    by its id, so a stored ant-v0 trial is evaluated on what it trained on."""
+    old = robench.make_task("ant-v0")
+    assert old.version == 0 and old.id == "ant-v0"
+    assert old.make_env().observation_space.shape == (105,)
+    assert robench.make_task("ant").at_version(0) is old
+    assert robench.make_task("hopper-v0") is robench.make_task("hopper")
+    with pytest.raises(KeyError, match="has no version 3 here"):
+        robench.make_task("ant-v3")
+    assert gym.make("robench/Ant-v0").observation_space.shape == (105,)
+
+
+def test_a_store_of_ant_v0_trials_runs_reports_and_evaluates(tmp_path):
+    """A suite may pin an older task version (``ant-v0``); its trials keep v0's ids and
+    105-number observation, report, and are evaluated on v0 again, not on the current Ant."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from robench.cli import app
+    from robench.study.scoring import trial_of
+
+    suite = tmp_path / "old.yaml"
+    suite.write_text(
+        "name: ant-old\ntasks: [ant-v0]\nmethods: {dr-u: {episodes_per_round: 2}}\n"
+        "seeds: [1]\nbudget: {env_steps: 1200}\n"
+        "ppo: {defaults: {steps_per_iteration: 0, num_envs: 2, n_epochs: 1}}\n"
+        "evaluation: {test_size: 2, grid_cells: 0}\n"
+    )
+    results = tmp_path / "results"
+    runner = CliRunner()
+    ran = runner.invoke(app, ["run", str(suite), "--results", str(results), "--workers", "1"])
+    assert ran.exit_code == 0, ran.output
+    (trial_dir,) = [p.parent for p in (results / "ant-old").glob("*/DONE")]
+    spec = json.loads((trial_dir / "trial.json").read_text())["spec"]
+    assert spec["task"] == "ant-v0"
+    trial = trial_of(trial_dir)
+    assert trial.task.id == "ant-v0" and trial.id == trial_dir.name
+    assert trial.task.make_env().observation_space.shape == (105,)
+    report = runner.invoke(app, ["report", "--results", str(results)])
+    assert report.exit_code == 0, report.output
+    assert "ant" in report.output.lower() and "dr-u" in report.output.lower()

@@ -33,7 +33,7 @@ def test_the_extremes_are_the_issues_values():
 @pytest.mark.parametrize("name", LOCOMOTION)
 def test_total_mass_at_the_density_extremes(name):
     task = robench.make_task(name)
-    plain = gym.make(task.plain_gym_id).unwrapped.model
+    plain = gym.make(task.plain_gym_id, **task.plain_gym_kwargs).unwrapped.model
     env = task.make_env()
     for density, ratio in ((500.0, 0.5), (1500.0, 1.5)):
         env.reset(seed=0, options={"params": {"density": density, "friction": 0.8}})

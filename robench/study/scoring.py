@@ -18,7 +18,6 @@ import dataclasses
 import hashlib
 import json
 import os
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,7 +132,8 @@ def trial_of(trial_dir: Path):
         spec = dict(info["spec"])
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ValueError(f"{path}: not a trial record ({exc})") from None
-    spec["task"] = re.sub(r"-v\d+$", "", str(spec.get("task", "")))
+    # the task at the version it trained on (``ant-v0``), which robench.make_task builds
+    spec["task"] = str(spec.get("task", ""))
     names = {f.name for f in dataclasses.fields(TrialSpec)}
     try:
         return resolve(TrialSpec.from_dict({k: v for k, v in spec.items() if k in names}))

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from robench._typing import MAX_INTEGER, FieldError, is_integer, is_number, short
-from robench.registry import did_you_mean
+from robench.registry import UnknownNameError, did_you_mean
 from robench.spec import EvalConfig, Trial, TrialSpec, resolve
 from robench.study.report_block import (
     RANDOM,
@@ -427,7 +427,9 @@ def _load_plugins(model: SuiteModel, path: Path | None, run_plugins: bool) -> _P
     unchecked: dict[str, list[str]] = {}
     lenient = not run_plugins and bool(infos)  # a name nothing registered: a plugin's
     for i, task in enumerate(model.tasks):
-        if task not in task_registry:
+        # a task at a version of its own (``ant-v0``: an older one robench still builds)
+        versioned = re.fullmatch(r"(.+)-v\d+", task)
+        if task not in task_registry and not (versioned and versioned.group(1) in task_registry):
             if lenient:
                 unchecked.setdefault("tasks", []).append(task)
                 continue
@@ -507,7 +509,13 @@ def build_suite(
         raise SuiteError(_pydantic_message(exc)) from None
     plugins = _load_plugins(model, path, run_plugins)
     skipped = set(plugins.unchecked.get("tasks", []))
-    tasks = {name: make_task(name) for name in model.tasks if name not in skipped}
+    tasks = {}
+    for i, name in enumerate(model.tasks):
+        if name not in skipped:
+            try:
+                tasks[name] = make_task(name)
+            except UnknownNameError as exc:  # a version of it this robench does not build
+                raise SuiteError(f"tasks[{i}]: {exc}") from None
     for i, name in enumerate(model.tasks):  # before anything trains: a hook the core calls
         problem = tasks[name].contract_problem() if name in tasks else None
         if problem is not None:
