@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from robench._typing import short
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
 
     from robench.stepping import Stepper
 
-__all__ = ["IN_RANGE", "OUT_OF_RANGE", "REQUIRED_HOOKS", "Task"]
+__all__ = ["IN_RANGE", "OUT_OF_RANGE", "REQUIRED_HOOKS", "LearningNote", "Task"]
 
 IN_RANGE = "in-range"
 """The paper's test set: drawn from the task's D (``task.dist``)."""
@@ -40,6 +41,21 @@ REQUIRED_HOOKS = ("make_unwrapped",)
 (the rollout, the evaluation, Gymnasium's registration and the contract kit). The others have
 defaults: :meth:`Task.make_env` wraps it in the step limit, :meth:`Task.make_stepper` offers
 no batched stepper, :meth:`Task.test_sets` gives ``in-range`` and ``out-of-range``."""
+
+
+@dataclass(frozen=True)
+class LearningNote:
+    """What a committed learning check measured one task to learn at one budget, so that
+    ``robench check`` can say what a suite's budget buys before a cluster is sized for it."""
+
+    env_steps: int
+    """The budget the check trained for."""
+    score: str
+    """What it scored, with its spread and seeds (``"505 ± 20 (3 seeds)"``)."""
+    means: str
+    """What that score is, in words (``"a policy that stands, then falls"``)."""
+    source: str
+    """The committed result file it comes from."""
 
 
 class Task:
@@ -198,6 +214,11 @@ class Task:
                     "see docs/plugins.md"
                 )
         return None
+
+    def learning_notes(self) -> tuple[LearningNote, ...]:
+        """What committed learning checks measured this task (this version) to learn, one
+        note per budget (``robench check`` shows the one nearest a suite's). Default: none."""
+        return ()
 
     def older_versions(self) -> tuple[Task, ...]:
         """Earlier versions of this task that robench still builds, so that a stored trial of

@@ -34,7 +34,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from robench.params import Box, Param, TruncatedNormal, Uniform
-from robench.task import Task
+from robench.task import LearningNote, Task
 
 __all__ = [
     "MujocoTask",
@@ -136,6 +136,8 @@ class MujocoTask(Task):
             ``include_cfrc_ext_in_observation=False``); a caller's own keywords win.
         older: Earlier versions robench still builds (:meth:`Task.older_versions`), each a
             task of the same name, so that stored trials of them are evaluated as they ran.
+        learning: What the committed learning checks measured it to learn
+            (:meth:`Task.learning_notes`).
     """
 
     def __init__(
@@ -151,6 +153,7 @@ class MujocoTask(Task):
         kernel: str | None = None,
         env_kwargs: Mapping[str, Any] | None = None,
         older: tuple[MujocoTask, ...] = (),
+        learning: tuple[LearningNote, ...] = (),
     ) -> None:
         super().__init__(
             name,
@@ -171,9 +174,13 @@ class MujocoTask(Task):
             if task.name != name or task.version >= self.version:
                 raise ValueError(f"task {name!r}: {task.id} is not an older version of it")
         self._older = tuple(older)
+        self._learning = tuple(learning)
 
     def older_versions(self) -> tuple[MujocoTask, ...]:
         return self._older
+
+    def learning_notes(self) -> tuple[LearningNote, ...]:
+        return self._learning
 
     @property
     def gym_id(self) -> str:
@@ -356,6 +363,14 @@ hopper = MujocoTask(
     1000,
     "one-legged hopper; plain v5 friction: floor 1.0, torso/thigh/leg 0.9, foot 2.0",
     kernel="hopper",
+    learning=(
+        LearningNote(
+            200_000,
+            "2207 ± 1102 (6 seeds, 864 to 3554; SB3 1650)",
+            "hops forward; some seeds still stumble",
+            "benchmarks/results/learning-all-2026-12-16.txt",
+        ),
+    ),
 )
 half_cheetah = MujocoTask(
     "half-cheetah",
@@ -366,6 +381,20 @@ half_cheetah = MujocoTask(
     "planar cheetah; plain v5 friction: 0.4 on every geom, floor included",
     terminates_early=False,
     kernel="half-cheetah",
+    learning=(
+        LearningNote(
+            200_000,
+            "1477 ± 681 (6 seeds, 852 to 2763; SB3 1345)",
+            "runs forward, slowly",
+            "benchmarks/results/learning-all-2026-12-16.txt",
+        ),
+        LearningNote(
+            8_000_000,
+            "7012 ± 1501 (DR-G, E_0 on the in-range test set, 2 seeds, 16 episodes an update)",
+            "runs fast",
+            "results/reference/reduced-budget",
+        ),
+    ),
 )
 walker2d = MujocoTask(
     "walker2d",
@@ -375,6 +404,14 @@ walker2d = MujocoTask(
     1000,
     "planar biped; plain v5 friction: floor 0.7, body 0.9, both feet 1.9",
     kernel="walker2d",
+    learning=(
+        LearningNote(
+            1_000_000,
+            "4944 ± 696 (3 seeds; SB3 2602)",
+            "walks the whole episode",
+            "benchmarks/results/learning-all-2026-12-16.txt",
+        ),
+    ),
 )
 _ANT_FRICTION = "plain v5 friction: 1.0 on every geom (XML density 5, scaled relatively)"
 ant_v0 = MujocoTask(
@@ -386,6 +423,14 @@ ant_v0 = MujocoTask(
     f"four-legged ant, v5's default observation (105 numbers, contact forces included); "
     f"{_ANT_FRICTION}",
     kernel="ant",
+    learning=(
+        LearningNote(
+            1_000_000,
+            "338 ± 34 (3 seeds; SB3 371)",
+            "little: it falls or flips early (standing alone earns about 1000)",
+            "benchmarks/results/learning-all-2026-12-16.txt",
+        ),
+    ),
 )
 # Version 1 observes what the paper's Ant (Roboschool's) and Gymnasium v4's default Ant
 # observed: positions and velocities, 27 numbers, without v5's 78 contact-force numbers; and,
@@ -404,6 +449,15 @@ ant = MujocoTask(
     kernel="ant-no-contact",
     env_kwargs={"include_cfrc_ext_in_observation": False, "contact_cost_weight": 0.0},
     older=(ant_v0,),
+    learning=(
+        LearningNote(
+            1_000_000,
+            "1961 ± 427 (3 seeds; SB3 1997), measured with v5's contact cost still in the "
+            "reward (at most 0.04 a step)",
+            "walks, unevenly (standing alone earns about 1000)",
+            "benchmarks/results/learning-ant-no-contact-forces-2026-12-17.txt",
+        ),
+    ),
 )
 humanoid = MujocoTask(
     "humanoid",
@@ -413,6 +467,14 @@ humanoid = MujocoTask(
     1000,
     "3-D humanoid; plain v5 friction: 1.0 on every geom, floor included",
     kernel="humanoid",
+    learning=(
+        LearningNote(
+            1_000_000,
+            "about 500–600: 505 ± 20 (3 seeds, batch advantages; SB3 579), 560 ± 71 (minibatch)",
+            "a policy that stands, then falls (5 a step alive: 500 is about 100 steps)",
+            "benchmarks/results/learning-all-2026-12-16.txt",
+        ),
+    ),
 )
 reacher = ReacherTask(
     "reacher",
@@ -424,6 +486,14 @@ reacher = ReacherTask(
     "(no contacts, so friction does not apply)",
     terminates_early=False,
     kernel="reacher",
+    learning=(
+        LearningNote(
+            200_000,
+            "−4.9 ± 0.5 (6 seeds; SB3 −5.2)",
+            "reaches the target, near what PPO is published to reach at 10⁶ to 8 × 10⁶",
+            "benchmarks/results/learning-all-2026-12-16.txt",
+        ),
+    ),
 )
 
 PAPER_TASKS = (hopper, half_cheetah, walker2d, ant, humanoid, reacher)

@@ -110,7 +110,7 @@ def check_command(
     exit code 0 even with warnings."""
     from rich.markup import escape
 
-    from robench.study.check import fairness_warnings, iteration_rows
+    from robench.study.check import fairness_warnings, iteration_rows, learning_lines
 
     s = load_suite_at(suite, _joined(only), run_plugins=plugins)
     for info in s.plugins if not plugins else []:
@@ -162,6 +162,14 @@ def check_command(
         console.print(f"  {method}{where}: {note}", highlight=False)
     for text in _test_sets_lines(s):
         console.print(escape(text), highlight=False)
+    for text in learning_lines(s):
+        console.print(escape(text), highlight=False)
+    if not workers:
+        console.print(
+            "how long it takes: `robench check SUITE -w 2 -w 64` (2 and 64 workers; measures "
+            "each task's rates once, a few seconds each, then cached)",
+            highlight=False,
+        )
     for w in fairness_warnings(rows):
         err_console.print(f"[yellow]warning:[/] {w}", highlight=False)
 

@@ -25,6 +25,7 @@ __all__ = [
     "fairness_warnings",
     "iteration_row",
     "iteration_rows",
+    "learning_lines",
     "test_set_rows",
 ]
 
@@ -176,3 +177,45 @@ def test_set_rows(suite) -> list[TestSetRow]:
 
 
 test_set_rows.__test__ = False  # type: ignore[attr-defined]
+
+
+def _steps(n: int) -> str:
+    """``10M``, ``200k``, ``25.6M``: a budget as the iteration table writes it."""
+    for size, suffix in ((1_000_000, "M"), (1_000, "k")):
+        if n >= size:
+            return f"{n / size:,.3g}{suffix}"
+    return f"{n:,}"
+
+
+def learning_lines(suite) -> list[str]:
+    """What each task of ``suite`` is known to learn at its budget: the task's
+    :meth:`~robench.task.Task.learning_notes` nearest the suite's largest budget on it (the
+    largest at or below it, else the smallest above), with how the two budgets compare; a task
+    with no notes says so. Empty for a suite without trials."""
+    budgets: dict[str, int] = {}
+    tasks: dict[str, object] = {}
+    for t in suite.trials:
+        steps = iteration_row(t).total_env_steps
+        budgets[t.spec.task] = max(budgets.get(t.spec.task, 0), steps)
+        tasks.setdefault(t.spec.task, t.task)
+    if not tasks:
+        return []
+    lines = [
+        "what each task is known to learn, from committed runs (docs/learning.md; the "
+        "learning checks train on the plain env with an update every 2,000 env steps or so, "
+        "and fewer updates learn less per env step):"
+    ]
+    for name, task in tasks.items():
+        budget = budgets[name]
+        notes = sorted(task.learning_notes(), key=lambda n: n.env_steps)
+        if not notes:
+            lines.append(f"  {name} at {_steps(budget)}: no learning check committed")
+            continue
+        below = [n for n in notes if n.env_steps <= budget]
+        note = below[-1] if below else notes[0]
+        at = "at this budget" if note.env_steps == budget else f"at {_steps(note.env_steps)}"
+        if note.env_steps > budget:
+            at = f"only measured {at}"
+        line = f"  {name} at {_steps(budget)}: {at}, {note.score}; {note.means}"
+        lines.append(f"{line} ({note.source})")
+    return lines
