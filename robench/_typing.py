@@ -4,9 +4,13 @@ built, so that a wrong type gets a one-line answer instead of a TypeError deep i
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
-from typing import Any
+import sys
+import types
+import typing
+from typing import Any, Literal, Union, get_args, get_origin
 
 
 class FieldError(ValueError):
@@ -81,36 +85,81 @@ def integer(value: Any) -> int:
     return value
 
 
-def coerce(name: str, annotation: str, value: Any) -> Any:
-    """``value`` checked (and ints widened to float) against a field's annotation string."""
-    ann = annotation.replace(" ", "")
-    optional = ann.endswith("|None") or ann.startswith("None|")
-    base = ann.removesuffix("|None").removeprefix("None|")
+def _optional(hint: Any) -> tuple[Any, bool]:
+    """``(base, optional)`` of a field's type hint: ``int | None`` is ``(int, True)``."""
+    if get_origin(hint) in (Union, types.UnionType):
+        args = [a for a in get_args(hint) if a is not type(None)]
+        if len(args) == 1 and len(args) < len(get_args(hint)):
+            return args[0], True
+    return hint, False
+
+
+def choices(hint: Any) -> tuple[Any, ...] | None:
+    """The values a ``Literal[...]`` hint allows (through ``| None`` too); None for any
+    other hint. A field's legal values are written once, in its annotation."""
+    base, _ = _optional(hint)
+    return get_args(base) if get_origin(base) is Literal else None
+
+
+def choice_words(values: tuple[Any, ...], optional: bool = False) -> str:
+    """``'tanh' or 'relu'``, ``'a', 'b' or 'c', or null``: the allowed values in a message."""
+    quoted = [repr(v) for v in values]
+    text = quoted[0] if len(quoted) == 1 else f"{', '.join(quoted[:-1])} or {quoted[-1]}"
+    return f"{text}, or null" if optional else text
+
+
+@functools.cache
+def field_hints(cls: type) -> dict[str, Any]:
+    """The type hint of each field of the dataclass ``cls``, resolved (a module written with
+    ``from __future__ import annotations`` keeps them as strings). A hint that cannot be
+    resolved here (a name imported only for type checkers) is ``Any``: not checked."""
+    try:
+        return typing.get_type_hints(cls)
+    except Exception:  # one unresolvable hint: resolve the others one by one
+        hints: dict[str, Any] = {}
+        for klass in reversed(cls.__mro__):
+            namespace = vars(sys.modules.get(klass.__module__, object()))
+            for name, hint in vars(klass).get("__annotations__", {}).items():
+                try:
+                    hints[name] = eval(hint, dict(namespace)) if isinstance(hint, str) else hint
+                except Exception:
+                    hints[name] = Any
+        return hints
+
+
+def coerce(name: str, hint: Any, value: Any) -> Any:
+    """``value`` checked against a field's type hint (``float``, ``int``, ``bool``, a
+    ``Literal``, ``tuple[int, ...]``, each possibly ``| None``), ints widened to float.
+
+    Raises:
+        FieldError: the value does not fit, naming ``name`` and what is allowed.
+    """
+    base, optional = _optional(hint)
     if value is None:
         if optional:
             return None
         raise FieldError(name, "must not be empty")
-    if base == "float":
+    if base is float:
         if not is_number(value):
             raise FieldError(name, f"must be a number, got {short(value)}")
         if not math.isfinite(value):
             raise FieldError(name, f"must be a finite number, got {value}")
         return float(value)
-    if base == "int":
+    if base is int:
         try:
             return integer(value)
         except ValueError as exc:
             raise FieldError(name, str(exc)) from None
-    if base == "bool":
+    if base is bool:
         if not isinstance(value, bool):
             raise FieldError(name, f"must be true or false, got {short(value)}")
         return value
-    if base.startswith("Literal["):
-        allowed = [a.strip().strip("'\"") for a in base[len("Literal[") : -1].split(",")]
+    allowed = choices(base)
+    if allowed is not None:
         if value not in allowed:
             raise FieldError(name, f"must be one of {', '.join(allowed)}, got {short(value)}")
         return value
-    if base.startswith("tuple[int"):
+    if get_origin(base) is tuple and get_args(base)[:1] == (int,):
         if not (
             isinstance(value, (list, tuple))
             and value
@@ -122,6 +171,7 @@ def coerce(name: str, annotation: str, value: Any) -> Any:
 
 
 def coerce_fields(cls: type, values: dict[str, Any]) -> dict[str, Any]:
-    """Every entry of ``values`` coerced per the dataclass ``cls``'s field annotations."""
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    return {k: coerce(k, str(fields[k].type), v) if k in fields else v for k, v in values.items()}
+    """Every entry of ``values`` coerced per the dataclass ``cls``'s field type hints."""
+    hints = field_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    return {k: coerce(k, hints[k], v) if k in names else v for k, v in values.items()}

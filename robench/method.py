@@ -22,6 +22,7 @@ from robench.registry import did_you_mean
 
 if TYPE_CHECKING:
     from robench.params import Distribution
+    from robench.ppo.config import AdvantageNorm
     from robench.task import Task
 
 __all__ = ["Episode", "FieldError", "Method", "MethodConfig", "SampledConfig", "make_method"]
@@ -100,7 +101,7 @@ class Method:
     trains_on: ClassVar[Literal["uniform", "dist"]] = "dist"
     uses_k: ClassVar[bool] = False
     version: ClassVar[int] = 0
-    advantage_norm: ClassVar[Literal["none", "batch", "weighted", "group", "minibatch"]] = "batch"
+    advantage_norm: ClassVar[AdvantageNorm] = "batch"
     """How the core standardises this method's advantages unless the suite's
     ``ppo.advantage_norm`` says otherwise (:func:`robench.ppo.update.prepare`)."""
     label: ClassVar[str | None] = None

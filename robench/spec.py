@@ -43,11 +43,12 @@ class CurveConfig:
     """Validation environments (each run ``episodes`` times, as the test protocol's)."""
 
     def __post_init__(self) -> None:
-        from robench._typing import FieldError, coerce
+        from robench._typing import FieldError, coerce, field_hints
 
+        hints = field_hints(type(self))
         for f in dataclasses.fields(self):
             try:
-                setattr(self, f.name, coerce(f.name, str(f.type), getattr(self, f.name)))
+                setattr(self, f.name, coerce(f.name, hints[f.name], getattr(self, f.name)))
             except FieldError as exc:
                 raise exc.at("evaluation.curve") from None
         if not 0.0 < self.every <= 1.0:
@@ -93,7 +94,7 @@ class EvalConfig:
     to ``validation.csv``; None: none. Training is the same to the bit with it or without."""
 
     def __post_init__(self) -> None:
-        from robench._typing import FieldError, coerce, short
+        from robench._typing import FieldError, coerce, field_hints, short
 
         if isinstance(self.curve, dict):
             names = [f.name for f in dataclasses.fields(CurveConfig)]
@@ -110,11 +111,12 @@ class EvalConfig:
                 "evaluation.curve: must be a mapping like {every: 0.1, size: 50}, got "
                 f"{short(self.curve)}"
             )
+        hints = field_hints(type(self))
         for f in dataclasses.fields(self):
             if f.name == "curve":
                 continue
             try:
-                setattr(self, f.name, coerce(f.name, str(f.type), getattr(self, f.name)))
+                setattr(self, f.name, coerce(f.name, hints[f.name], getattr(self, f.name)))
             except FieldError as exc:
                 raise exc.at("evaluation") from None
         sets = self.test_sets

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robench.ppo.config import PPOConfig
+from robench.ppo.config import AdvantageRule, PPOConfig
 from robench.ppo.network import LOG_2PI, ActorCritic
 from robench.ppo.rollout import Batch, Episode
 from robench.ppo.update import make_optimizer, prepare, update
@@ -142,7 +142,7 @@ def _entropy_change(rule: str, seed: int) -> float:
         weights,
         config,
         np.random.default_rng(seed),
-        advantage_norm=rule,
+        rule=AdvantageRule(rule),
         groups=episode_id,
     )
     return float(net.params["log_std"].sum()) - before
@@ -176,4 +176,5 @@ def test_the_uor_methods_default_to_the_weighted_rule_as_their_version_1():
         assert (cls.advantage_norm, cls.version) == ("weighted", 1)
         v0 = json.loads((golden / f"{name}-v0.json").read_text())["trials"]
         v1 = json.loads((golden / f"{name}-v1.json").read_text())["trials"]
-        assert v0.keys() == v1.keys() and all(v0[t] != v1[t] for t in v0)
+        # every task of the retired version differs (v1 has tasks added since: Ant v1)
+        assert set(v0) <= set(v1) and all(v0[t] != v1[t] for t in v0)

@@ -10,7 +10,7 @@ import pytest
 import robench
 from robench.evaluate import evaluate, test_params
 from robench.method import make_method
-from robench.ppo.config import PPOConfig
+from robench.ppo.config import AdvantageRule, PPOConfig
 from robench.ppo.gae import episode_gae, gae
 from robench.ppo.network import ActorCritic, Adam
 from robench.ppo.policy import Policy
@@ -481,6 +481,7 @@ def _update_with(config, batch, lr_factor=1.0, weights=None, seed=0):
         np.random.default_rng(seed),
         rewards=batch.rewards,
         lr_factor=lr_factor,
+        rule=AdvantageRule.of(config, "batch"),  # the rule of a method without one of its own
     )
     return net.flat.copy()
 

@@ -643,10 +643,10 @@ def test_an_empty_include_says_so(tmp_path):
 def test_a_whole_float_is_still_the_integer_it_reads_as(tmp_path):
     from robench._typing import MAX_INTEGER, coerce
 
-    assert coerce("n", "int", 8.0) == 8 and type(coerce("n", "int", 8.0)) is int
-    assert coerce("n", "int", float(MAX_INTEGER)) == MAX_INTEGER
+    assert coerce("n", int, 8.0) == 8 and type(coerce("n", int, 8.0)) is int
+    assert coerce("n", int, float(MAX_INTEGER)) == MAX_INTEGER
     with pytest.raises(ValueError, match=r"^n: must be an integer of at most 2\*\*53, got 1e\+16"):
-        coerce("n", "int", 1.0e16)
+        coerce("n", int, 1.0e16)
     whole = load_suite(write(tmp_path, GOOD.replace("epsilon: 0.2", "episodes_per_round: 8.0")))
     exact = load_suite(write(tmp_path, GOOD.replace("epsilon: 0.2", "episodes_per_round: 8"), "8"))
     assert [t.trial_id() for t in whole.trials] == [t.trial_id() for t in exact.trials]

@@ -3,16 +3,56 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
-__all__ = ["ADVANTAGE_NORMS", "ADVANTAGE_RULES", "PPOConfig"]
+__all__ = ["ADVANTAGE_NORMS", "ADVANTAGE_RULES", "AdvantageNorm", "AdvantageRule", "PPOConfig"]
 
-ADVANTAGE_RULES = ("batch", "weighted", "group")
-"""The rules that standardise the iteration's kept samples as a whole
-(:func:`robench.ppo.update.prepare`), and that a method may name as its own."""
+AdvantageNorm = Literal["none", "batch", "weighted", "group", "minibatch"]
+"""How advantages are standardised (:attr:`PPOConfig.advantage_norm`, ``Method.advantage_norm``):
+the one place its values are written."""
 
-ADVANTAGE_NORMS = ("none", *ADVANTAGE_RULES, "minibatch")
+ADVANTAGE_NORMS: tuple[str, ...] = get_args(AdvantageNorm)
 """Every value of :attr:`PPOConfig.advantage_norm` but None (the method's own rule)."""
+
+ADVANTAGE_RULES: tuple[str, ...] = tuple(
+    n for n in ADVANTAGE_NORMS if n not in ("none", "minibatch")
+)
+"""The rules that standardise the iteration's kept samples as a whole
+(:func:`robench.ppo.update.prepare`): ``batch``, ``weighted`` and ``group``."""
+
+
+@dataclass(frozen=True)
+class AdvantageRule:
+    """How one run standardises its advantages, decided once before its first iteration:
+    the suite's ``ppo.advantage_norm``, else the method's own rule (:meth:`of`)."""
+
+    norm: AdvantageNorm
+    """The rule's name."""
+
+    def __post_init__(self) -> None:
+        if self.norm not in ADVANTAGE_NORMS:
+            raise ValueError(f"advantage rule must be one of {', '.join(ADVANTAGE_NORMS)}")
+
+    @classmethod
+    def of(cls, config: PPOConfig, method_rule: str) -> AdvantageRule:
+        """The rule of a run: ``config.advantage_norm`` where set, else ``method_rule``."""
+        return cls(config.advantage_norm or method_rule)
+
+    @property
+    def per_minibatch(self) -> bool:
+        """Each minibatch's advantages standardised apart (SB3, CleanRL)."""
+        return self.norm == "minibatch"
+
+    @property
+    def whole_batch(self) -> str | None:
+        """The rule that standardises the kept samples as a whole (:data:`ADVANTAGE_RULES`),
+        or None when the advantages are not standardised as a whole (``none``, ``minibatch``)."""
+        return self.norm if self.norm in ADVANTAGE_RULES else None
+
+    @property
+    def uses_groups(self) -> bool:
+        """Whether the method's episode groups are needed (``group``)."""
+        return self.norm == "group"
 
 
 @dataclass
@@ -81,7 +121,7 @@ class PPOConfig:
     n_minibatches: int = 0
     """If > 0, split the kept samples into this many minibatches instead (paper Table 6:
     128 for Humanoid, 256 for Walker 2d); overrides ``minibatch_size``."""
-    advantage_norm: Literal["none", "batch", "weighted", "group", "minibatch"] | None = None
+    advantage_norm: AdvantageNorm | None = None
     """How advantages are standardised before the episode weights multiply them: ``none``,
     not at all; ``batch``, over the iteration's kept samples, unweighted; ``weighted``,
     centred and scaled by the weights' mean and std, so the weighted advantages have weighted
@@ -137,30 +177,22 @@ class PPOConfig:
             ),
             (self.max_grad_norm > 0, "max_grad_norm", "max_grad_norm must be > 0"),
             (self.reward_clip > 0, "reward_clip", "reward_clip must be > 0"),
-            (
-                self.advantage_norm in (None, *ADVANTAGE_NORMS),
-                "advantage_norm",
-                "advantage_norm must be " + ", ".join(map(repr, ADVANTAGE_NORMS)) + " or null",
-            ),
         ]
+        from robench._typing import choice_words, choices, field_hints
         from robench.ppo.optim import OPTIMIZERS
 
-        choices = {  # a field of a few named values: "x must be 'a' or 'b'"
-            "optimizer": tuple(OPTIMIZERS),
-            "activation": ("tanh", "relu"),
-            "grad_clip": ("global", "per_network"),
-            "lr_schedule": ("constant", "linear"),
-            "stepping": ("batched", "gym"),
-            "network_dtype": ("float32", "float64"),
-        }
-        checks += [
-            (
-                getattr(self, name) in allowed,
-                name,
-                f"{name} must be " + " or ".join(map(repr, allowed)),
+        hints = field_hints(PPOConfig)
+        for f in fields(self):  # a field of a few named values: its Literal annotation
+            allowed = choices(hints[f.name])
+            optional = type(None) in getattr(hints[f.name], "__args__", ())
+            value = getattr(self, f.name)
+            if allowed is not None and not (value in allowed or (optional and value is None)):
+                words = choice_words(allowed, optional)
+                checks.append((False, f.name, f"{f.name} must be {words}"))
+        if self.optimizer not in OPTIMIZERS:
+            checks.append(
+                (False, "optimizer", f"optimizer must be {choice_words(tuple(OPTIMIZERS))}")
             )
-            for name, allowed in choices.items()
-        ]
         for ok, name, message in checks:
             if not ok:
                 from robench._typing import FieldError

@@ -14,7 +14,7 @@ import pandas as pd
 from robench import metrics
 from robench._typing import is_integer
 from robench.budget import Budget
-from robench.ppo.config import PPOConfig
+from robench.ppo.config import AdvantageRule, PPOConfig
 from robench.ppo.gae import gae
 from robench.ppo.policy import Policy
 from robench.ppo.rewards import RewardScale, scaled_rewards
@@ -111,10 +111,10 @@ def train(
     run.t0 = time.perf_counter() - run.wall0
     last_checkpoint = time.perf_counter()
     k = method.k if method.k is not None else report_k
-    advantage_norm = config.advantage_norm or method.advantage_norm
+    rule = AdvantageRule.of(config, method.advantage_norm)
     while not budget.exhausted(run.steps, run.iteration, run.episodes):
         method.progress = budget.progress(run.steps, run.iteration, run.episodes)
-        row = _iterate(run, task, stepper, config, advantage_norm, k)
+        row = _iterate(run, task, stepper, config, rule, k)
         steps, iteration, episodes = run.steps, run.iteration, run.episodes
         if callback is not None:
             callback(
@@ -227,7 +227,7 @@ def _state(run: _Run) -> dict[str, Any]:
     }
 
 
-def _iterate(run: _Run, task, stepper, config: PPOConfig, advantage_norm, k: float) -> dict:
+def _iterate(run: _Run, task, stepper, config: PPOConfig, rule: AdvantageRule, k: float) -> dict:
     """One iteration, plan → roll out → weigh → update, and its curve row (also appended to
     ``run.rows``); the counters move on."""
     method, policy, rngs = run.method, run.policy, run.rngs
@@ -245,7 +245,7 @@ def _iterate(run: _Run, task, stepper, config: PPOConfig, advantage_norm, k: flo
     seen = [dataclasses.replace(e, scaled_ret=e.ret / scale) for e in batch.episodes]
     episode_weights = method.weigh(seen, run.iteration)
     weights = sample_weights(batch, episode_weights)
-    groups = method.groups(seen) if advantage_norm == "group" else None
+    groups = method.groups(seen) if rule.uses_groups else None
     rewards = batch.rewards
     if config.normalize_reward:  # what the critic and the advantages see; returns stay raw
         rewards = scaled_rewards(rewards, scale, config.reward_clip)
@@ -262,7 +262,7 @@ def _iterate(run: _Run, task, stepper, config: PPOConfig, advantage_norm, k: flo
         rngs["minibatch"],
         rewards=rewards,
         lr_factor=lr_factor,
-        advantage_norm=advantage_norm,
+        rule=rule,
         groups=None if groups is None else np.asarray(groups)[batch.episode_id],
     )
     if policy.obs_rms is not None:

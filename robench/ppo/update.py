@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from robench.ppo.config import PPOConfig
+from robench.ppo.config import ADVANTAGE_RULES, AdvantageRule, PPOConfig
 from robench.ppo.network import ActorCritic
 
 if TYPE_CHECKING:
@@ -112,10 +112,11 @@ def prepare(
                 members = labels == g
                 out[members] = _standardise(adv[members]) if members.sum() > 1 else 0.0
             adv = out
-        elif rule in ("batch", "weighted", "group"):
+        elif rule in ADVANTAGE_RULES:
             adv = _standardise(adv)
         else:
-            raise ValueError(f"advantage rule must be batch, weighted or group, got {rule!r}")
+            names = f"{', '.join(ADVANTAGE_RULES[:-1])} or {ADVANTAGE_RULES[-1]}"
+            raise ValueError(f"advantage rule must be {names}, got {rule!r}")
     return kept, adv * (w / w.mean())
 
 
@@ -143,7 +144,7 @@ def update(
     *,
     rewards: np.ndarray | None = None,
     lr_factor: float = 1.0,
-    advantage_norm: str | None = None,
+    rule: AdvantageRule,
     groups: np.ndarray | None = None,
 ) -> UpdateStats:
     """Several epochs of minibatch PPO on the samples of weight > 0.
@@ -161,21 +162,17 @@ def update(
         rewards: ``(T,)`` the rewards the advantages were computed from (scaled or raw),
             needed when ``config.recompute_advantages``.
         lr_factor: Multiplies both learning rates for this update (the schedule).
-        advantage_norm: How advantages are standardised (the trainer passes
-            ``config.advantage_norm``, or the method's own rule where the suite sets none);
-            None: ``config.advantage_norm``, else ``batch`` (:func:`prepare` for the rules).
+        rule: How advantages are standardised, decided once by the trainer
+            (:meth:`AdvantageRule.of`; :func:`prepare` for the whole-batch rules).
         groups: ``(T,)`` group of each sample, for the ``group`` rule.
     """
     from robench.ppo.gae import gae
 
     optimizer.lr_factor = lr_factor
     actor_mask = net.is_actor() if config.grad_clip == "per_network" else None
-    if advantage_norm is None:
-        advantage_norm = config.advantage_norm or "batch"
-    per_minibatch = advantage_norm == "minibatch"
-    normalize = advantage_norm not in ("none", "minibatch")
-    rule = advantage_norm if normalize else "batch"  # (unused when not normalising)
-    kept, adv = prepare(advantages, weights, normalize, rule, groups)
+    per_minibatch = rule.per_minibatch
+    whole = rule.whole_batch
+    kept, adv = prepare(advantages, weights, whole is not None, whole or "batch", groups)
     if per_minibatch:  # standardise each minibatch's raw advantages, then weigh them
         w = weights[kept]
         w_factor = w / w.mean()
@@ -209,7 +206,7 @@ def update(
                 values=net.value(batch.obs),
                 last_values=last,
             )
-            _, adv = prepare(full_adv, weights, normalize, rule, groups)
+            _, adv = prepare(full_adv, weights, whole is not None, whole or "batch", groups)
             adv = adv.astype(dt)
             if per_minibatch:
                 raw_adv = full_adv[kept]
