@@ -274,7 +274,11 @@ class Trial:
 
 
 def resolve(
-    spec: TrialSpec | Trial, *, task: Task | None = None, method: Method | None = None
+    spec: TrialSpec | Trial,
+    *,
+    task: Task | None = None,
+    method: Method | None = None,
+    ppo: PPOConfig | None = None,
 ) -> Trial:
     """The :class:`Trial` of ``spec``: its plugins loaded (once per process, per source), its
     task and method built, its configs checked and its id computed, once.
@@ -283,6 +287,7 @@ def resolve(
         spec: The spec (a :class:`Trial` is returned as it is).
         task: The spec's task, when the caller has built it already (suite expansion).
         method: The spec's method with its config, likewise.
+        ppo: The spec's PPO config, likewise.
 
     Raises:
         FieldError: a setting that is wrong, naming its field (:mod:`robench._typing`).
@@ -299,7 +304,7 @@ def resolve(
     task = task if task is not None else make_task(spec.task)
     method = method if method is not None else make_method(spec.method, spec.method_config)
     spec.evaluation.check_task(task)
-    ppo = PPOConfig.from_dict(dict(spec.ppo))
+    ppo = ppo if ppo is not None else PPOConfig.from_dict(dict(spec.ppo))
     versions = Versions(core=CORE_VERSION, method=int(type(method).version), task=int(task.version))
     resolved: dict[str, Any] = {
         "method": spec.method,

@@ -30,6 +30,7 @@ from robench.study.report_block import (
 from robench.study.suite_file import SuiteError, load_with_includes
 
 if TYPE_CHECKING:
+    from robench.ppo.config import PPOConfig
     from robench.task import Task
 
 __all__ = ["Suite", "SuiteError", "load_suite", "parse_seeds"]
@@ -358,7 +359,9 @@ def _method_config(name: str, values: dict[str, Any], where: str):
         raise SuiteError(f"{where}: {exc}") from None
 
 
-def _ppo(values: dict[str, Any], where: str) -> dict[str, Any]:
+def _ppo(values: dict[str, Any], where: str) -> PPOConfig:
+    """The PPO config of ``values`` (the YAML's overrides), built once where they are
+    written, so that a wrong setting is named there; the trials carry it."""
     from robench.ppo.config import PPOConfig
 
     names = [f.name for f in dataclasses.fields(PPOConfig)]
@@ -366,10 +369,9 @@ def _ppo(values: dict[str, Any], where: str) -> dict[str, Any]:
         if key not in names:
             raise SuiteError(f"{where}: unknown setting {key!r}{did_you_mean(key, names)}")
     try:
-        PPOConfig.from_dict(values)
+        return PPOConfig.from_dict(values)
     except FieldError as exc:
         raise SuiteError(exc.line(where)) from None
-    return dict(values)
 
 
 def _as_list(value: str | list[str] | None) -> list[str]:
@@ -449,18 +451,24 @@ def _load_plugins(model: SuiteModel, path: Path | None, run_plugins: bool) -> _P
     return _Plugins(infos, carried, unchecked)
 
 
-def _ppo_per_task(model: SuiteModel) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
-    """The suite's PPO defaults, and each task's settings with them."""
-    defaults = _ppo(model.ppo.defaults, "ppo.defaults")
-    per_task = {}
-    for task, values in model.ppo.tasks.items():
+def _ppo_per_task(model: SuiteModel) -> dict[str, tuple[dict[str, Any], PPOConfig]]:
+    """Each task's PPO settings (the suite's defaults, then its ``ppo.tasks`` entry): the
+    YAML's overrides and the config built from them once."""
+    defaults = (dict(model.ppo.defaults), _ppo(model.ppo.defaults, "ppo.defaults"))
+    for task in model.ppo.tasks:
         if task not in model.tasks:
             raise SuiteError(
                 f"ppo.tasks: {task!r} is not one of the suite's tasks"
                 f"{did_you_mean(task, model.tasks)}"
             )
-        per_task[task] = _ppo({**defaults, **values}, f"ppo.tasks.{task}")
-    return defaults, per_task
+    per_task = {}
+    for task in model.tasks:
+        if task in model.ppo.tasks:
+            values = {**defaults[0], **model.ppo.tasks[task]}
+            per_task[task] = (values, _ppo(values, f"ppo.tasks.{task}"))
+        else:
+            per_task[task] = defaults
+    return per_task
 
 
 def _evaluation(model: SuiteModel) -> EvalConfig:
@@ -522,7 +530,7 @@ def build_suite(
             raise SuiteError(f"tasks[{i}]: {problem}")
     references = _report_references(model)
     budget = model.budget.to_budget("budget")
-    defaults, per_task = _ppo_per_task(model)
+    per_task = _ppo_per_task(model)
     evaluation = _evaluation(model)
     _check_test_sets(evaluation, tasks)
     _check_overrides(model)
@@ -538,75 +546,101 @@ def build_suite(
                 task,
                 0,
                 budget,
-                ppo=per_task.get(task, defaults),
+                ppo=per_task[task][0],
                 evaluation=evaluation,
                 report_k=model.report_k,
                 plugins=plugins.carried,
             ),
             tasks[task],
+            per_task[task][1],
         )
     ]
     return Suite(model.name, path, model, trials, references, plugins.infos, plugins.unchecked)
 
 
-def _method_trials(model: SuiteModel, base_spec: TrialSpec, task_obj: Task) -> list[Trial]:
+def _method_trials(
+    model: SuiteModel, base_spec: TrialSpec, task_obj: Task, ppo_config: PPOConfig
+) -> list[Trial]:
     """The trials of ``base_spec``'s method on its task (with the suite's settings for them
-    before the overrides): one per k and seed, each resolved once with the method built for
-    its k."""
+    before the overrides, and ``ppo_config`` built from them): one per k and seed, each
+    resolved once. The method's config is built once from the YAML (and once more where an
+    override changes it, so that a mistake is named where it is written); each k is that
+    config with its k replaced, never the YAML read again."""
     name, task = base_spec.method, base_spec.task
-    config = dict(model.methods[name] or {})
-    ks = config.pop("k", None)
-    base = _method_config(name, config, f"methods.{name}")
-    if ks is not None and not base.uses_k:
+    block = model.methods[name] or {}
+    ks = block.get("k")  # an axis of the suite (one trial per value), not one setting
+    values = {key: v for key, v in block.items() if key != "k"}
+    method = _method_config(name, values, f"methods.{name}")
+    if ks is not None and not method.uses_k:
         raise SuiteError(
             f"methods.{name}.k: {name} has no preference degree (only UOR methods take k)"
         )
-    ks = _ks(name, base, ks, f"methods.{name}.k")
+    ks = _ks(name, method, ks, f"methods.{name}.k")
+    ppo, ppo_values, budget = ppo_config, dict(base_spec.ppo), base_spec.budget
     for i, ov in enumerate(model.overrides):
-        if ov.k is not None and _matches(ov.method, name) and _matches(ov.task, task):
-            if not base.uses_k:
+        if not (_matches(ov.method, name) and _matches(ov.task, task)):
+            continue
+        if ov.k is not None:
+            if not method.uses_k:
                 raise SuiteError(
                     f"overrides[{i}].k: {name} has no preference degree (only UOR "
                     "methods take k); name the UOR methods in the override's method"
                 )
-            ks = _ks(name, base, ov.k, f"overrides[{i}].k")
-    ppo = dict(base_spec.ppo)
-    method_values = dict(config)
-    budget = base_spec.budget
-    for i, ov in enumerate(model.overrides):
-        if _matches(ov.method, name) and _matches(ov.task, task):
-            if "k" in ov.config:
-                raise SuiteError(
-                    f"overrides[{i}].config.k: set k under methods.{name}, or as the "
-                    "override's own k (beside method and task), not in its config"
-                )
-            method_values.update(ov.config)
-            # an override's mistake is named where it is written
-            _method_config(name, method_values, f"overrides[{i}].config")
-            ppo.update(ov.ppo)
-            _ppo(ppo, f"overrides[{i}].ppo")
-            if ov.budget is not None:
-                budget = ov.budget.to_budget(f"overrides[{i}].budget")
+            ks = _ks(name, method, ov.k, f"overrides[{i}].k")
+        if "k" in ov.config:
+            raise SuiteError(
+                f"overrides[{i}].config.k: set k under methods.{name}, or as the "
+                "override's own k (beside method and task), not in its config"
+            )
+        if ov.config:  # an override's mistake is named where it is written
+            values.update(ov.config)
+            method = _method_config(name, values, f"overrides[{i}].config")
+        if ov.ppo:
+            ppo_values.update(ov.ppo)
+            ppo = _ppo(ppo_values, f"overrides[{i}].ppo")
+        if ov.budget is not None:
+            budget = ov.budget.to_budget(f"overrides[{i}].budget")
     where = f"methods.{name}"
     trials = []
     for k in ks:
-        values = dict(method_values) if k is None else {**method_values, "k": k}
-        method = _method_config(name, values, where)
+        at_k = method if k is None else _with_k(method, k, where)
         try:
-            method.check_task(task_obj)
+            at_k.check_task(task_obj)
         except FieldError as exc:
             raise SuiteError(f"{exc.line(where)} (on task {task})") from None
         except ValueError as exc:
             raise SuiteError(f"{where}.{exc} (on task {task})") from None
+        spec = dataclasses.replace(
+            base_spec,
+            budget=budget,
+            method_config=values if k is None else {**values, "k": k},
+            ppo=ppo_values,
+        )
         for seed in model.seeds:
-            spec = dataclasses.replace(
-                base_spec, seed=seed, budget=budget, method_config=values, ppo=ppo
-            )
             try:
-                trials.append(resolve(spec, task=task_obj, method=method))
+                trials.append(
+                    resolve(
+                        dataclasses.replace(spec, seed=seed), task=task_obj, method=at_k, ppo=ppo
+                    )
+                )
             except FieldError as exc:
                 raise SuiteError(exc.line(where)) from None
     return trials
+
+
+def _with_k(method, k: Any, where: str):
+    """A new method of ``method``'s class with its config at preference degree ``k`` (the
+    config's own checks run again: a k it refuses is named at ``where``)."""
+    from robench._typing import coerce, field_hints
+
+    config_cls = type(method.config)
+    try:
+        value = coerce("k", field_hints(config_cls)["k"], k)
+        return type(method)(dataclasses.replace(method.config, k=value))
+    except FieldError as exc:
+        raise SuiteError(exc.line(where)) from None
+    except (ValueError, TypeError) as exc:
+        raise SuiteError(f"{where}: {exc}") from None
 
 
 def _is_number(text: str) -> bool:
