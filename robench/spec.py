@@ -25,7 +25,15 @@ if TYPE_CHECKING:
     from robench.ppo.config import PPOConfig
     from robench.task import Task
 
-__all__ = ["CurveConfig", "EvalConfig", "Trial", "TrialSpec", "resolve"]
+__all__ = [
+    "CurveConfig",
+    "EvalConfig",
+    "Trial",
+    "TrialSpec",
+    "canonical_spec",
+    "content_id",
+    "resolve",
+]
 
 DEFAULT_TEST_SETS = (IN_RANGE,)
 """What a trial is evaluated on unless its suite says otherwise: the paper's test set."""
@@ -306,6 +314,21 @@ def resolve(
     spec.evaluation.check_task(task)
     ppo = ppo if ppo is not None else PPOConfig.from_dict(dict(spec.ppo))
     versions = Versions(core=CORE_VERSION, method=int(type(method).version), task=int(task.version))
+    resolved = canonical_spec(spec, task, method, ppo, versions)
+    trial_id = content_id(resolved)
+    return Trial(
+        spec, task, method, ppo, spec.evaluation, spec.budget, versions, resolved, trial_id
+    )
+
+
+def canonical_spec(
+    spec: TrialSpec, task: Task, method: Method, ppo: PPOConfig, versions: Versions
+) -> dict[str, Any]:
+    """The one writer of what a trial id hashes and ``trial.json`` records as ``spec``:
+    every setting with its default filled in, the task by its versioned id, and the keys
+    that ids have always hashed (the PPO config's legacy advantage keys,
+    :meth:`PPOConfig.to_dict`; plugins and versions only where there are any), so that
+    every id stays the same."""
     resolved: dict[str, Any] = {
         "method": spec.method,
         "method_config": dataclasses.asdict(method.config),
@@ -321,11 +344,14 @@ def resolve(
     in_id = versions.in_id()
     if in_id:  # a bumped core or method version is a new trial; version 0 keeps old ids
         resolved["versions"] = in_id
-    canonical = json.dumps(resolved, sort_keys=True, separators=(",", ":"))
-    trial_id = hashlib.sha256(canonical.encode()).hexdigest()[:12]
-    return Trial(
-        spec, task, method, ppo, spec.evaluation, spec.budget, versions, resolved, trial_id
-    )
+    return resolved
+
+
+def content_id(data: Any) -> str:
+    """12 hex digits of the SHA-256 of ``data``'s canonical JSON (keys sorted, no spaces):
+    the id of a trial (:func:`canonical_spec`) and of a stored evaluation alike."""
+    canonical = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()[:12]
 
 
 SETTING_SCOPES = ("ppo", "method")

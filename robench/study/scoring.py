@@ -15,7 +15,6 @@ trial's own sets. Re-running a trial's own set (:func:`trial_test_set`) reproduc
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import os
 from collections.abc import Sequence
@@ -242,8 +241,9 @@ class EvaluateOptions:
 
 
 def _key(definition: dict) -> str:
-    text = json.dumps(definition, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:12]
+    from robench.spec import content_id
+
+    return content_id(definition)
 
 
 def _stored(folder: Path | None, key: str) -> dict | None:
