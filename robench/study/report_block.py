@@ -29,6 +29,7 @@ __all__ = [
     "RefValue",
     "References",
     "ReportError",
+    "check_report_names",
     "parse_claims",
     "parse_reference_options",
     "parse_report_block",
@@ -463,3 +464,41 @@ def parse_reference_options(texts: Sequence[str]) -> References:
     for task in tasks:
         check_reference_pair(refs.for_task(task) | tasks[task], f"--ref {task}")
     return refs
+
+
+def check_report_names(refs: References, tasks: list[str], methods: list[str]) -> None:
+    """Every task and method a suite's ``report:`` block names must be one of the suite's.
+
+    Raises:
+        ReportError: one line naming the field, the name and the close ones.
+    """
+    where = "report.references"
+    for task in refs.tasks:
+        if task not in tasks:
+            raise ReportError(
+                f"{where}.tasks: {task!r} is not one of the suite's tasks"
+                f"{did_you_mean(task, tasks)}"
+            )
+    named = [(f"{where}.{k}", v) for k, v in (("low", refs.low), ("high", refs.high))]
+    named += [(f"{where}.tasks.{t}.{k}", v) for t, p in refs.tasks.items() for k, v in p.items()]
+    for key, value in named:
+        if isinstance(value, str) and value != RANDOM and value not in methods:
+            raise ReportError(
+                f"{key}: {value!r} is neither 'random' nor one of the suite's methods"
+                f"{did_you_mean(value, [RANDOM, *methods])}"
+            )
+    for i, claim in enumerate(refs.claims):
+        named = [(key, name) for key in ("methods", "against") for name in getattr(claim, key)]
+        named += [("fixed", claim.fixed)] if claim.fixed else []
+        named += [("comparator", claim.comparator)] if claim.comparator != "strongest" else []
+        for key, name in named:
+            if name not in methods:
+                raise ReportError(
+                    f"report.claims[{i}].{key}: {name!r} is not one of the suite's methods"
+                    f"{did_you_mean(name, methods)}"
+                )
+        if claim.task is not None and claim.task not in tasks:
+            raise ReportError(
+                f"report.claims[{i}].task: {claim.task!r} is not one of the suite's tasks"
+                f"{did_you_mean(claim.task, tasks)}"
+            )

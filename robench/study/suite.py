@@ -22,9 +22,9 @@ from robench._typing import MAX_INTEGER, FieldError, is_integer, is_number, shor
 from robench.registry import UnknownNameError, did_you_mean
 from robench.spec import EvalConfig, Trial, TrialSpec, resolve
 from robench.study.report_block import (
-    RANDOM,
     References,
     ReportError,
+    check_report_names,
     parse_report_block,
 )
 from robench.study.suite_file import SuiteError, load_with_includes
@@ -678,36 +678,7 @@ def _report_references(model: SuiteModel) -> References:
     ``robench report`` how to normalise, so it enters no trial spec (no trial id changes)."""
     try:
         refs = parse_report_block(model.report)
+        check_report_names(refs, list(model.tasks), list(model.methods))
     except ReportError as exc:
         raise SuiteError(str(exc)) from None
-    where = "report.references"
-    for task in refs.tasks:
-        if task not in model.tasks:
-            raise SuiteError(
-                f"{where}.tasks: {task!r} is not one of the suite's tasks"
-                f"{did_you_mean(task, model.tasks)}"
-            )
-    named = [(f"{where}.{k}", v) for k, v in (("low", refs.low), ("high", refs.high))]
-    named += [(f"{where}.tasks.{t}.{k}", v) for t, p in refs.tasks.items() for k, v in p.items()]
-    for key, value in named:
-        if isinstance(value, str) and value != RANDOM and value not in model.methods:
-            raise SuiteError(
-                f"{key}: {value!r} is neither 'random' nor one of the suite's methods"
-                f"{did_you_mean(value, [RANDOM, *model.methods])}"
-            )
-    for i, claim in enumerate(refs.claims):
-        named = [(key, name) for key in ("methods", "against") for name in getattr(claim, key)]
-        named += [("fixed", claim.fixed)] if claim.fixed else []
-        named += [("comparator", claim.comparator)] if claim.comparator != "strongest" else []
-        for key, name in named:
-            if name not in model.methods:
-                raise SuiteError(
-                    f"report.claims[{i}].{key}: {name!r} is not one of the suite's methods"
-                    f"{did_you_mean(name, list(model.methods))}"
-                )
-        if claim.task is not None and claim.task not in model.tasks:
-            raise SuiteError(
-                f"report.claims[{i}].task: {claim.task!r} is not one of the suite's tasks"
-                f"{did_you_mean(claim.task, list(model.tasks))}"
-            )
     return refs
