@@ -44,14 +44,13 @@ from robench.report import build_report, method_label, task_label
 from robench.report.files import write_report_files
 from robench.report.formats import md_table
 from robench.report.learning_curves import (
-    PANEL_METRICS,
     gap_curves,
     plot_gap_curves,
     plot_validation_curves,
     points,
     validation_aggregate,
 )
-from robench.report.plots import CURVE_PANELS
+from robench.report.plots import curve_panels
 from robench.report.render import (
     NO_CI,
     aggregate_markdown,
@@ -288,8 +287,7 @@ def mended_block(report) -> dict[str, str]:
 def curves_block(report) -> str:
     """Per metric, a table of the held-out curve at a few shares of the budget, per task."""
     parts = []
-    for col, panel_k, title in CURVE_PANELS:
-        metric, _ = PANEL_METRICS[col]
+    for _col, panel_k, title, metric in curve_panels():
         header = ["method", *(task_label(t) for t in report.tasks)]
         body = []
         for method in report.methods:
@@ -317,8 +315,7 @@ def curves_across_block(report) -> str:
     if not data:
         return "No task has a held-out curve and a reference yet."
     parts = []
-    for col, _panel_k, title in CURVE_PANELS:
-        metric, _ = PANEL_METRICS[col]
+    for _col, _panel_k, title, metric in curve_panels():
         rows = []
         for method, frame in data.get(metric, {}).items():
             by = frame.set_index("share")
@@ -366,8 +363,7 @@ def budget_block(report, figures: Path | None) -> tuple[str, dict[str, str]]:
     gaps = gap_curves(report, "half-cheetah", "dr-g")
     parts = []
     planned = report.planned
-    for col, _panel_k, title in CURVE_PANELS[1:]:
-        metric, _ = PANEL_METRICS[col]
+    for _col, _panel_k, title, metric in curve_panels()[1:]:
         series = {}
         for method in report.methods:
             ks = sorted(planned[planned.method == method]["train_k"].dropna().unique())

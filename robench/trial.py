@@ -46,17 +46,18 @@ __all__ = [
 # The metrics every trial.json summarises (the paper's tables), from eval.csv.
 SUMMARY_KS = (0, 1, 21)
 
-VALIDATION_KEYS = ("validation_E0", "validation_E1", "validation_worst10")
-"""What a curve row carries when its iteration measured a held-out point (with
-``validation_env_steps``): the point's E_0, E_1 and worst 10%, so that a tracker shows the
-held-out curve as training goes (TensorBoard once got it at the end only)."""
+VALIDATION_KEYS = ("validation_env_steps", "validation_returns")
+"""What a curve row carries when its iteration measured a held-out point: its env steps and
+the point's returns, so that a tracker shows the held-out curve as training goes. Which
+metrics it draws of them is the tracker's (the metric registry's curve metrics), not the
+core's."""
 
 
 def _with_validation(curve, callback: Callable[[dict[str, Any]], None] | None):
     """A training callback and an observer for :func:`robench.ppo.trainer.train`: each
     iteration's row is held until the observer has run (right after it, in the same
-    iteration), then passed on, with the held-out point's metrics when one was measured. The
-    curve itself, the training and its numbers are untouched."""
+    iteration), then passed on, with the held-out point's returns when one was measured
+    (:data:`VALIDATION_KEYS`). The curve itself, the training and its numbers are untouched."""
     pending: list[dict[str, Any]] = []
 
     def hold(row: dict[str, Any]) -> None:
@@ -69,16 +70,8 @@ def _with_validation(curve, callback: Callable[[dict[str, Any]], None] | None):
         if row is None or callback is None:
             return
         if curve.measured > before:
-            import numpy as np
-
-            returns = np.array([r["return"] for r in curve.rows if r["point"] >= before])
-            row = {
-                **row,
-                "validation_env_steps": int(env_steps),
-                "validation_E0": metrics.uor(returns, 0.0),
-                "validation_E1": metrics.uor(returns, 1.0),
-                "validation_worst10": metrics.worst_fraction(returns, 0.1),
-            }
+            returns = [float(r["return"]) for r in curve.rows if r["point"] >= before]
+            row = {**row, "validation_env_steps": int(env_steps), "validation_returns": returns}
         callback(row)
 
     return hold, observe

@@ -132,9 +132,8 @@ def test_an_existing_store_turns_into_event_files(tmp_path):
 
 
 def test_held_out_points_reach_the_driver_as_training_measures_them():
-    """Issue 37: TensorBoard got the held-out curve once, at the end. Each curve row whose
-    iteration measured a point carries its E_0, E_1 and worst 10%."""
-    from robench import metrics
+    """TensorBoard once got the held-out curve at the end only. Each curve row whose
+    iteration measured a point carries the point's returns, exactly those of validation.csv."""
     from robench.trial import CurveConfig, EvalConfig, TrialSpec, run_trial
 
     ev = EvalConfig(test_size=2, grid_cells=0, curve=CurveConfig(every=0.5, size=3))
@@ -156,8 +155,7 @@ def test_held_out_points_reach_the_driver_as_training_measures_them():
     for row, (_, group) in zip(measured, by_point):
         returns = group["return"].to_numpy()
         assert row["validation_env_steps"] == group["env_steps"].iloc[0] == row["env_steps"]
-        assert row["validation_E0"] == pytest.approx(metrics.uor(returns, 0.0))
-        assert row["validation_worst10"] == pytest.approx(metrics.worst_fraction(returns, 0.1))
+        assert row["validation_returns"] == returns.tolist()
 
 
 def test_the_sink_writes_held_out_points_live_and_the_end_adds_a_text_summary(tmp_path):
@@ -172,14 +170,17 @@ def test_the_sink_writes_held_out_points_live_and_the_end_adds_a_text_summary(tm
             "env_steps": 200,
             "mean_return": 2.0,
             "validation_env_steps": 200,
-            "validation_E0": 5.0,
-            "validation_E1": 4.0,
-            "validation_worst10": 3.0,
+            "validation_returns": [1.0, 3.0, 5.0, 7.0],
         },
     )
     sink.close()  # no finished(): the point came with the training row alone
     (run,) = _runs(tmp_path).values()
-    assert _scalars(run)["validation/E0"] == [(200, 5.0)]
+    scalars = _scalars(run)
+    # by hand: E_0 the mean 4; E_1 the expected worse of two draws, (7·1 + 5·3 + 3·5 + 1·7)/16
+    # = 44/16 = 2.75; the worst 10% of four returns is the worst one, 1
+    assert scalars["validation/E0"] == [(200, 4.0)]
+    assert scalars["validation/E1"] == [(200, 2.75)]
+    assert scalars["validation/worst10"] == [(200, 1.0)]
     table = test_summary_markdown({"in-range": {"E0": 10.0, "E1": 9.04}, "out-of-range": {}})
     assert table.splitlines() == [
         "| test set | E0 | E1 |",

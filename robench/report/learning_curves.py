@@ -22,7 +22,7 @@ import pandas as pd
 from robench.folder import VALIDATION
 from robench.report.formats import pyplot
 from robench.report.names import method_label, task_label
-from robench.report.plots import CURVE_PANELS, save_panels, steps_axis
+from robench.report.plots import curve_panels, save_panels, steps_axis
 from robench.report.tables import Report, metric_value, nearest_k, trial_dirs
 
 __all__ = [
@@ -36,7 +36,6 @@ __all__ = [
 ]
 
 VALIDATION_FILE = VALIDATION
-PANEL_METRICS = {"mean_return": ("E0", 0.0), "e1": ("E1", 1.0), "worst10": ("worst10", None)}
 
 
 def points(report: Report, method: str, task: str, train_k, metric: str) -> pd.DataFrame:
@@ -65,8 +64,7 @@ def points(report: Report, method: str, task: str, train_k, metric: str) -> pd.D
 
 def _panels(report: Report, task: str):
     """``(panel column, metric, title, [(method, k, points frame)])`` of each panel."""
-    for col, panel_k, title in CURVE_PANELS:
-        metric, _ = PANEL_METRICS[col]
+    for col, panel_k, title, metric in curve_panels():
         drawn = []
         for method in report.methods:
             k = nearest_k(report, method, task, panel_k)
@@ -111,9 +109,10 @@ def plot_validation_curves(
         ``{method: {metric: (points,) mean}}``; ``{}`` (and no file) without validation data.
     """
     plt = pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=100)
+    panels = list(_panels(report, task))
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4), dpi=100)
     drawn: dict = {}
-    for ax, (_, metric, title, series) in zip(axes, _panels(report, task)):
+    for ax, (_, metric, title, series) in zip(axes, panels):
         for method, k, frame in series:
             by_point = frame.groupby("point")
             x = by_point["env_steps"].mean().to_numpy()
@@ -152,8 +151,7 @@ def gap_curves(report: Report, task: str, baseline: str = "dr-g") -> pd.DataFram
     """
     rows = []
     planned = report.planned
-    for col, panel_k, _title in CURVE_PANELS:
-        metric, _ = PANEL_METRICS[col]
+    for _col, panel_k, _title, metric in curve_panels():
         base = points(report, baseline, task, nearest_k(report, baseline, task, panel_k), metric)
         if base.empty:
             continue
@@ -197,10 +195,10 @@ def plot_gap_curves(
     """
     data = gap_curves(report, task, baseline)
     plt = pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=100)
+    panels = curve_panels()
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4), dpi=100)
     drawn: dict = {}
-    for ax, (col, panel_k, title) in zip(axes, CURVE_PANELS):
-        metric, _ = PANEL_METRICS[col]
+    for ax, (_col, panel_k, title, metric) in zip(axes, panels):
         here = data[data.metric == metric]
         for (method, k), frame in here.groupby(["method", "train_k"], dropna=False, sort=False):
             label = method_label(method) + ("" if pd.isna(k) else f" (k={k:g})")
@@ -245,16 +243,16 @@ def validation_aggregate(
     Returns:
         ``{metric: {method: frame}}``, each frame with columns ``share``, ``iqm``, ``low``,
         ``high``, ``tasks`` and ``min_runs`` (the fewest runs of a task at that share; with
-        one, the interval understates the uncertainty), the metrics of :data:`CURVE_PANELS`'
-        panels (UOR methods at each panel's k); ``{}`` without references.
+        one, the interval understates the uncertainty), the metrics of the curve panels
+        (:func:`~robench.report.plots.curve_panels`; UOR methods at each panel's k); ``{}``
+        without references.
     """
     from robench.stats.aggregate import iqm_interval
 
     out: dict[str, dict[str, pd.DataFrame]] = {}
     if report.references.empty:
         return out
-    for _col, panel_k, _title in CURVE_PANELS:
-        metric, _ = PANEL_METRICS[_col]
+    for _col, panel_k, _title, metric in curve_panels():
         for method in report.methods:
             per_task = {}
             for task in report.tasks:
@@ -296,10 +294,10 @@ def plot_validation_aggregate(
     if not data:
         return {}
     plt = pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=100)
+    panels = curve_panels()
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4), dpi=100)
     drawn: dict = {}
-    for ax, (col, _panel_k, title) in zip(axes, CURVE_PANELS):
-        metric, _ = PANEL_METRICS[col]
+    for ax, (_col, _panel_k, title, metric) in zip(axes, panels):
         for method, frame in data.get(metric, {}).items():
             values = frame[["iqm", "low", "high"]].to_numpy()
             color = f"C{report.methods.index(method) % 10}"

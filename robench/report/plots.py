@@ -176,12 +176,13 @@ def _on_grid(series: list[pd.DataFrame], col: str, points: int = 50):
     return grid, np.array([np.interp(grid, c["env_steps"], c[col]) for c in clean])
 
 
-# The paper's training-curve figure: (panel column, k its UOR trials are trained at, title).
-CURVE_PANELS = (
-    ("mean_return", 0.0, "E_0 (mean return)"),
-    ("e1", 1.0, "E_1"),
-    ("worst10", 21.0, "worst 10%"),
-)
+def curve_panels() -> tuple[tuple[str, float, str, str], ...]:
+    """The learning-curve figures' panels, one per metric the registry gives a curve
+    (:func:`robench.stats.registry.curve_metrics`; the paper's: E_0, E_1, worst 10%):
+    ``(training curve column, k its UOR trials are trained at, title, metric name)``."""
+    from robench.stats.registry import curve_metrics
+
+    return tuple((e.curve[0], e.train_k, e.curve[1], e.name) for e in curve_metrics())
 
 
 def _panel_column(curve: pd.DataFrame, report_k: float, col: str, k) -> pd.DataFrame | None:
@@ -211,10 +212,11 @@ def plot_training_curves(report: Report, task: str, out: str | Path) -> dict:
         each panel its own k).
     """
     plt = pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4), dpi=DPI)
+    panels = curve_panels()
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4), dpi=DPI)
     drawn: dict = {}
     seeds = 0
-    for ax, (col, panel_k, title) in zip(axes, CURVE_PANELS):
+    for ax, (col, panel_k, title, _metric) in zip(axes, panels):
         for method in report.methods:
             k = nearest_k(report, method, task, panel_k)
             read = _read_curves(trial_dirs(report, method, task, k))
@@ -471,7 +473,7 @@ def plot_performance_profile(
     taus: Sequence[float] | np.ndarray,
     out: str | Path,
     *,
-    normalisation: str,
+    normalization: str,
     confidence: float = 0.95,
     title: str | None = None,
 ) -> Path:
@@ -514,7 +516,7 @@ def plot_performance_profile(
         ax.fill_between(t, low, high, color=color, alpha=0.2, lw=0)
     ax.set_xlim(t.min(), t.max())
     ax.set_ylim(0, 1.02)
-    ax.set_xlabel(f"normalised score τ ({normalisation})")
+    ax.set_xlabel(f"normalised score τ ({normalization})")
     ax.set_ylabel("fraction of runs with score > τ")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -569,7 +571,7 @@ def plot_aggregate_intervals(
     table: pd.DataFrame,
     out: str | Path,
     *,
-    normalisation: str,
+    normalization: str,
     confidence: float = 0.95,
     title: str | None = None,
 ) -> Path:
@@ -610,7 +612,7 @@ def plot_aggregate_intervals(
         ax.set_xlabel("normalised score")
         ax.grid(axis="x", alpha=0.3)
     no_ci = _no_ci_words(with_ci).removeprefix("; ")
-    fig.supxlabel(normalisation + (f"\n{no_ci}" if no_ci else ""), fontsize=9)
+    fig.supxlabel(normalization + (f"\n{no_ci}" if no_ci else ""), fontsize=9)
     fig.suptitle(title or f"aggregate scores across tasks ({_ci(confidence)})")
     fig.savefig(out)
     plt.close(fig)

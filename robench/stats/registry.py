@@ -19,7 +19,16 @@ import numpy as np
 
 from robench import metrics as m
 
-__all__ = ["METRICS", "PAPER", "Metric", "full_metrics", "is_metric", "metric", "register"]
+__all__ = [
+    "METRICS",
+    "PAPER",
+    "Metric",
+    "curve_metrics",
+    "full_metrics",
+    "is_metric",
+    "metric",
+    "register",
+]
 
 
 @dataclass(frozen=True)
@@ -37,6 +46,10 @@ class Metric:
             k = 21, Table 4).
         higher_is_better: Its direction (every return metric: True).
         full_only: Shown by ``robench report --full`` only (not one of the paper's).
+        curve: ``(training curve column, panel title)`` when learning curves show it: a panel
+            of the training and held-out curve figures, a ``validation/`` scalar in
+            TensorBoard (None: tables only). The column is ``curve.csv``'s, which the
+            trainer writes; a metric without one has no training panel.
     """
 
     name: str
@@ -48,12 +61,18 @@ class Metric:
     train_k: float
     higher_is_better: bool = True
     full_only: bool = False
+    curve: tuple[str, str] | None = None
 
     def __call__(self, returns) -> float:
         return float(self.value(np.asarray(returns, dtype=np.float64)))
 
 
-def _e(k: float, title: str | None = None, short: str | None = None) -> Metric:
+def _e(
+    k: float,
+    title: str | None = None,
+    short: str | None = None,
+    curve: tuple[str, str] | None = None,
+) -> Metric:
     label = f"E_{k:g}"
     return Metric(
         name=f"E{k:g}",
@@ -63,6 +82,7 @@ def _e(k: float, title: str | None = None, short: str | None = None) -> Metric:
         value=lambda r: m.uor(r, k),
         k=float(k),
         train_k=float(k),
+        curve=curve,
     )
 
 
@@ -81,15 +101,16 @@ def register(entry: Metric) -> Metric:
 _E = re.compile(r"E(\d+(?:\.\d+)?)")
 
 register(_e(0, "E_0: average return (UOR methods trained at k = 0; paper Table 3)",
-            "E_0 (UOR at k = 0)"))  # fmt: skip
+            "E_0 (UOR at k = 0)", curve=("mean_return", "E_0 (mean return)")))  # fmt: skip
 register(_e(1, "E_1: expected worse of two environments (UOR at k = 1; paper Table 2)",
-            "E_1 (UOR at k = 1)"))  # fmt: skip
+            "E_1 (UOR at k = 1)", curve=("e1", "E_1")))  # fmt: skip
 register(_e(21, "E_21: expected worst of 22 environments (UOR at k = 21)", "E_21 (UOR at k = 21)"))
 register(Metric(
     name="worst10", label="worst 10%",
     title="Worst 10% of test returns (UOR at k = 21; paper Table 4)",
     short="worst 10% (UOR at k = 21)",
     value=lambda r: m.worst_fraction(r, 0.1), k=None, train_k=21.0,
+    curve=("worst10", "worst 10%"),
 ))  # fmt: skip
 register(Metric(
     name="cvar5", label="CVaR 5%",
@@ -100,6 +121,12 @@ register(Metric(
 
 PAPER = ("E0", "E1", "E21", "worst10")
 """The paper's metrics: every report shows them."""
+
+
+def curve_metrics() -> tuple[Metric, ...]:
+    """The metrics learning curves show, in registry order: each a panel of the training and
+    held-out curve figures and a ``validation/`` scalar in TensorBoard."""
+    return tuple(e for e in METRICS.values() if e.curve is not None)
 
 
 def metric(name: str) -> Metric:

@@ -57,8 +57,8 @@ def execute(
     t0 = time.perf_counter()
 
     def callback(row: dict[str, Any]) -> None:
-        # the whole curve row (numbers only): the driver's progress display and its tracking
-        # sinks (TensorBoard) read what they need from it
+        # the whole curve row (numbers, and a held-out point's returns): the driver's progress
+        # display and its tracking sinks (TensorBoard) read what they need from it
         if progress is not None:
             progress.put(
                 (
@@ -114,10 +114,16 @@ def _resolved(spec: Trial | dict[str, Any]) -> Trial:
 
 
 def _plain(value: Any) -> bool:
-    """A number or a string: what a progress row may carry (no None, no arrays)."""
+    """A number, a string or a list of numbers (a held-out point's returns): what a progress
+    row may carry (no None, no arrays), plain for a pipe and for Ray alike."""
     import numbers
 
-    return isinstance(value, (numbers.Real, str)) and not isinstance(value, bool)
+    def number(v: Any) -> bool:
+        return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
+    if isinstance(value, list):
+        return all(number(v) for v in value)
+    return number(value) or isinstance(value, str)
 
 
 def failed_payload(spec: Trial | dict[str, Any], error: str, lost: bool = True) -> dict[str, Any]:

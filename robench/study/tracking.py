@@ -9,8 +9,9 @@ TensorBoard run per trial, named so that a person finds it
 - ``train/*``: the training curve (mean return, E_k, E_1, worst 10%), ``weights/*`` (kept
   fraction, ESS, largest weight share) and ``ppo/*`` (entropy, losses, approximate KL), at
   the env steps sampled so far;
-- ``validation/*``: the held-out curve's E_0, E_1 and worst 10% (``evaluation.curve``), each
-  point as training measures it (the rows carry it), so a run's cards show it learn;
+- ``validation/*``: the held-out curve (``evaluation.curve``) in the registry's curve
+  metrics (the paper's E_0, E_1 and worst 10%), each point as training measures it (the rows
+  carry its returns), so a run's cards show it learn;
 - ``test/<set>/*``: the finished trial's test metrics, at its last step, and ``test/summary``,
   the same as a table in the Text tab (a single point is all but invisible on a line chart).
 
@@ -28,7 +29,6 @@ from typing import Any
 
 import numpy as np
 
-from robench import metrics
 from robench._typing import is_number
 from robench.folder import CURVE, TRIAL_JSON, VALIDATION
 
@@ -112,10 +112,7 @@ class TensorBoardSink:
                 writer.add_scalar(tag, value, step)
         if "validation_env_steps" in row:  # this iteration measured a held-out point
             at = int(row["validation_env_steps"])
-            for metric in ("E0", "E1", "worst10"):
-                value = _finite(row.get(f"validation_{metric}"))
-                if value is not None:
-                    writer.add_scalar(f"validation/{metric}", value, at)
+            _write_validation(writer, row.get("validation_returns", ()), at)
             self.validation_steps.setdefault(trial_id, set()).add(at)
         self.last_step[trial_id] = step
 
@@ -135,6 +132,20 @@ class TensorBoardSink:
         self._writers.clear()
 
 
+def _write_validation(writer, returns, step: int) -> None:
+    """A held-out point's ``validation/<metric>`` scalars: the registry's curve metrics
+    (:func:`robench.stats.registry.curve_metrics`) of its returns."""
+    from robench.stats.registry import curve_metrics
+
+    returns = np.asarray(returns, dtype=np.float64)
+    if not len(returns):
+        return
+    for entry in curve_metrics():
+        value = _finite(entry(returns))
+        if value is not None:
+            writer.add_scalar(f"validation/{entry.name}", value, step)
+
+
 def write_results(sink: TensorBoardSink, trial_id: str, folder: Path) -> None:
     """The held-out curve (``validation.csv``) and the test metrics of a stored trial."""
     import pandas as pd
@@ -152,10 +163,7 @@ def write_results(sink: TensorBoardSink, trial_id: str, folder: Path) -> None:
             step = int(group["env_steps"].iloc[0])
             if step in written:
                 continue  # written as training went
-            returns = group["return"].to_numpy()
-            writer.add_scalar("validation/E0", metrics.uor(returns, 0.0), step)
-            writer.add_scalar("validation/E1", metrics.uor(returns, 1.0), step)
-            writer.add_scalar("validation/worst10", metrics.worst_fraction(returns, 0.1), step)
+            _write_validation(writer, group["return"].to_numpy(), step)
     if record is not None:
         step = int(record.env_steps or last)
         for name, summary in record.test_sets.items():
