@@ -472,7 +472,7 @@ def jobs_to_run(plan: dict, runs: list, tasks: list, sides: list, seeds_of) -> l
 def write_reports(path: Path, data: dict, docs: Path | None, figure: bool = True) -> str:
     """The ``.txt`` (and the ``.png`` and the docs table) beside ``path``; returns the text."""
     meta, runs = data["meta"], data["runs"]
-    robots = report.summarise(runs, meta["plan"])
+    robots = report.summarize(runs, meta["plan"])
     header = [
         f"# learning check: robench's PPO core beside SB3 PPO + VecNormalize, started "
         f"{meta.get('started', '?')}, {meta.get('host', '?')}",
@@ -552,7 +552,7 @@ def main(argv: list[str] | None = None) -> None:
         if data["runs"]:
             print(write_reports(out, data, args.docs, not args.no_figure), end="")
         elif args.docs is not None:  # the plan, before any run
-            write_docs(out, report.summarise([], wanted), args.docs)
+            write_docs(out, report.summarize([], wanted), args.docs)
         else:
             raise SystemExit(f"{out}: no runs to report")
         return

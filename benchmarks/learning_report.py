@@ -176,7 +176,7 @@ class Robot:
         return self.robench.n >= n and self.sb3.n >= n
 
 
-def summarise(runs: Sequence[Mapping], plan: Mapping[str, Mapping]) -> list[Robot]:
+def summarize(runs: Sequence[Mapping], plan: Mapping[str, Mapping]) -> list[Robot]:
     """One :class:`Robot` per robot of ``plan`` (``task -> {budget_env_steps, seeds}``), in
     :data:`ROBOTS` order, from the runs at that robot's budget."""
     out = []

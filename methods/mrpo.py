@@ -94,7 +94,7 @@ class MRPO(Method):
                 "MRPO compares returns on the normalised reward scale (Episode.scaled_ret), "
                 "which the trainer sets before weigh(); these episodes have none"
             )
-        p = self.task.space.normalise(
+        p = self.task.space.normalize(
             np.array([self.task.space.to_array(e.params) for e in episodes])
         )
         n_worst = max(1, math.ceil(self.config.worst_fraction * len(returns) - 1e-9))

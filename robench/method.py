@@ -10,7 +10,6 @@ one or both hooks, registered under a name by an entry point (group ``robench.me
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
@@ -18,6 +17,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 import numpy as np
 
 from robench._typing import FieldError
+from robench.episode import Episode  # what the rollout makes and a method weighs
 from robench.registry import did_you_mean
 
 if TYPE_CHECKING:
@@ -26,38 +26,6 @@ if TYPE_CHECKING:
     from robench.task import Task
 
 __all__ = ["Episode", "FieldError", "Method", "MethodConfig", "SampledConfig", "make_method"]
-
-
-@dataclass(frozen=True)
-class Episode:
-    """One complete episode, as a method's :meth:`Method.weigh` and :meth:`Method.groups` see
-    it (the rollout, :func:`robench.ppo.rollout.collect`, makes them). Frozen: the trainer
-    hands a method copies with ``scaled_ret`` set, and changes none in place.
-
-    Attributes:
-        params: The environment parameters it ran under.
-        ret: Undiscounted return (sum of rewards).
-        length: Number of steps (samples).
-        terminated: True if it reached a terminal state, False if truncated at the step limit.
-        index: Its position in the plan (the order methods see episodes in).
-        start: Offset of its first sample in the :class:`Batch` arrays.
-        scaled_ret: The return on the reward scale of :mod:`robench.ppo.rewards` (the sum of
-            its rewards divided by the running std of the discounted return), set in the
-            copies the trainer hands ``weigh``; NaN outside training.
-    """
-
-    params: dict[str, float]
-    ret: float
-    length: int
-    terminated: bool
-    index: int
-    start: int = 0
-    scaled_ret: float = math.nan
-
-    @property
-    def stop(self) -> int:
-        """One past the offset of its last sample."""
-        return self.start + self.length
 
 
 @dataclass

@@ -63,7 +63,7 @@ def _tail_masses(masses: np.ndarray) -> np.ndarray:
     return tail
 
 
-def _normalised(masses: np.ndarray | None, n: int) -> np.ndarray:
+def _normalized(masses: np.ndarray | None, n: int) -> np.ndarray:
     if masses is None:
         return np.full(n, 1.0 / n)
     m = np.asarray(masses, dtype=float)
@@ -87,7 +87,7 @@ def rank_weights(masses: np.ndarray, k: float) -> np.ndarray:
         masses and k = 1: w_j = (2(n − j) + 1) / n².
     """
     k = _check_k(k)
-    m = _normalised(masses, np.asarray(masses).shape[0])
+    m = _normalized(masses, np.asarray(masses).shape[0])
     tail = np.power(_tail_masses(m), k + 1.0)
     return tail[:-1] - tail[1:]
 
@@ -129,7 +129,7 @@ def uor(returns: np.ndarray, k: float, masses: np.ndarray | None = None) -> floa
         raise ValueError("uor: no returns")
     if not np.isfinite(r).all():
         raise ValueError("uor: returns must be finite")
-    m = _normalised(masses, r.shape[0])
+    m = _normalized(masses, r.shape[0])
     return _tie_safe_sum(r, m, lambda tail: np.power(tail, k + 1.0))
 
 
@@ -155,7 +155,7 @@ def worst_fraction(
     r = np.asarray(returns, dtype=float).reshape(-1)
     if r.size == 0:
         raise ValueError("worst_fraction: no returns")
-    m = _normalised(masses, r.shape[0])
+    m = _normalized(masses, r.shape[0])
     # Cumulative weight as a function of the tail mass T = 1 − M: min(1 − T, f) / f, written
     # as a decreasing function of T so that it plugs into the same tie-safe grouping.
     return _tie_safe_sum(r, m, lambda tail: 1.0 - np.minimum(1.0 - tail, fraction) / fraction)

@@ -134,7 +134,7 @@ class Box:
         x = np.asarray(x, dtype=float)
         return np.all((x >= self.low - atol) & (x <= self.high + atol), axis=-1)
 
-    def normalise(self, x: np.ndarray) -> np.ndarray:
+    def normalize(self, x: np.ndarray) -> np.ndarray:
         """Map points to the unit cube: ``(x - low) / width``; shape preserved."""
         return (np.asarray(x, dtype=float) - self.low) / self.width
 
@@ -458,7 +458,7 @@ class Blocks:
 
     def index_of(self, x: np.ndarray) -> np.ndarray:
         """Block index of each point. ``x``: ``(m, d)`` inside the box → ``(m,)`` ints."""
-        u = self.box.normalise(np.atleast_2d(x))
+        u = self.box.normalize(np.atleast_2d(x))
         counts = np.array(self.counts)
         cell = np.clip(np.floor(u * counts).astype(int), 0, counts - 1)
         return np.ravel_multi_index(tuple(cell.T), self.counts)

@@ -18,9 +18,52 @@ from robench._typing import is_integer, is_number
 from robench.folder import TRIAL_JSON
 from robench.versions import MIGRATED_SOURCE_HASHES, STORE_FORMAT, Versions
 
-__all__ = ["TRIAL_JSON", "RecordError", "TrialRecord", "record_text"]
+__all__ = ["TRIAL_JSON", "RecordError", "TrialRecord", "migrate_ppo", "record_text"]
 
 IN_RANGE = "in-range"  # robench.task.IN_RANGE, without importing the task layer's dependencies
+
+
+def migrate_ppo(d: dict[str, Any]) -> dict[str, Any]:
+    """A recorded PPO config (a ``trial.json`` spec's ``ppo``, which keeps the keys trial
+    ids hash: :func:`robench.spec.ppo_id_fields`) in the config's own keys, which
+    :meth:`robench.ppo.config.PPOConfig.from_dict` reads: ``normalize_advantage`` and
+    ``advantage_scope`` become the one ``advantage_norm``.
+
+    Raises:
+        FieldError: a recorded value neither key can have, or a combination no rule has.
+    """
+    if "normalize_advantage" not in d and "advantage_scope" not in d:
+        return dict(d)
+    from robench._typing import FieldError, coerce_fields
+
+    d = dict(d)
+    legacy = coerce_fields(
+        _ReplacedAdvantageKeys,
+        {k: d.pop(k) for k in ("normalize_advantage", "advantage_scope") if k in d},
+    )
+    on, scope = legacy.get("normalize_advantage", True), legacy.get("advantage_scope", "batch")
+    if scope not in ("batch", "minibatch"):
+        raise FieldError("advantage_scope", "must be 'batch' or 'minibatch'")
+    norm = d.get("advantage_norm")
+    if not on:
+        d["advantage_norm"] = "none"  # no rule ever acted without normalize_advantage
+    elif scope == "minibatch":
+        if norm not in (None, "batch", "minibatch"):
+            raise FieldError(
+                "advantage_norm",
+                f"{norm!r} standardises the whole batch; it cannot be per minibatch "
+                "(advantage_scope: minibatch)",
+            )
+        d["advantage_norm"] = "minibatch"
+    return d
+
+
+@dataclass
+class _ReplacedAdvantageKeys:
+    """The two recorded keys :func:`migrate_ppo` reads, typed for their coercion."""
+
+    normalize_advantage: bool = True
+    advantage_scope: str = "batch"
 
 
 class RecordError(ValueError):

@@ -149,7 +149,7 @@ class EvalConfig:
         if self.grid_cells < 0 or self.grid_per_cell < 1:
             raise ValueError("evaluation: grid_cells must be >= 0 and grid_per_cell >= 1")
 
-    def resolve(self) -> dict[str, Any]:
+    def canonical(self) -> dict[str, Any]:
         """The fields as they enter the trial id: ``test_sets`` only when it is not the
         default, so that every trial id from before test sets existed stays the same."""
         out = dataclasses.asdict(self)
@@ -202,10 +202,17 @@ class TrialSpec:
         elif not isinstance(self.budget, Budget):
             self.budget = Budget("env_steps", self.budget)
 
-    def resolve(self) -> dict[str, Any]:
+    @property
+    def resolved(self) -> dict[str, Any]:
         """The canonical, fully resolved spec (defaults filled in, task version included):
         :attr:`Trial.resolved` of :func:`resolve`."""
         return resolve(self).resolved
+
+    @property
+    def id(self) -> str:
+        """12 hex digits of the SHA-256 of the canonical JSON of :attr:`resolved`:
+        :attr:`Trial.id` of :func:`resolve`."""
+        return resolve(self).id
 
     def versions(self) -> Versions:
         """The declared versions this spec runs under (:mod:`robench.versions`)."""
@@ -227,10 +234,6 @@ class TrialSpec:
         d = dict(d)
         d["evaluation"] = EvalConfig(**d.get("evaluation", {}))  # curve: a dict again
         return cls(**d)
-
-    def trial_id(self) -> str:
-        """12 hex digits of the SHA-256 of the canonical JSON of :meth:`resolve`."""
-        return resolve(self).id
 
 
 @dataclass(frozen=True)
@@ -275,10 +278,6 @@ class Trial:
     def to_dict(self) -> dict[str, Any]:
         """The spec as plain data (:meth:`TrialSpec.to_dict`): what a worker resolves."""
         return self.spec.to_dict()
-
-    def trial_id(self) -> str:
-        """:attr:`id` (the spec's name for it)."""
-        return self.id
 
 
 def resolve(
@@ -326,17 +325,17 @@ def canonical_spec(
 ) -> dict[str, Any]:
     """The one writer of what a trial id hashes and ``trial.json`` records as ``spec``:
     every setting with its default filled in, the task by its versioned id, and the keys
-    that ids have always hashed (the PPO config's legacy advantage keys,
-    :meth:`PPOConfig.to_dict`; plugins and versions only where there are any), so that
-    every id stays the same."""
+    that ids have always hashed (the PPO config as :func:`ppo_id_fields` writes it; plugins
+    and versions only where there are any), so that every id stays the same. A record's
+    ``spec`` is read back through :func:`robench.record.migrate_ppo`."""
     resolved: dict[str, Any] = {
         "method": spec.method,
         "method_config": dataclasses.asdict(method.config),
         "task": task.id,
         "seed": int(spec.seed),
         "budget": spec.budget.to_dict(),
-        "ppo": ppo.to_dict(),
-        "evaluation": spec.evaluation.resolve(),
+        "ppo": ppo_id_fields(ppo),
+        "evaluation": spec.evaluation.canonical(),
         "report_k": float(spec.report_k),
     }
     if spec.plugins:  # a changed plugin is a new trial
@@ -345,6 +344,24 @@ def canonical_spec(
     if in_id:  # a bumped core or method version is a new trial; version 0 keeps old ids
         resolved["versions"] = in_id
     return resolved
+
+
+def ppo_id_fields(ppo: PPOConfig) -> dict[str, Any]:
+    """The PPO config as trial ids have always hashed it: :attr:`PPOConfig.advantage_norm`
+    as the keys it replaced, ``normalize_advantage``, ``advantage_scope`` and, only for a
+    rule set by name, ``advantage_norm``; ``optimizer`` only when it is not Adam (the
+    default before the field existed)."""
+    from robench.ppo.config import ADVANTAGE_RULES
+
+    d = ppo.to_dict()
+    norm = d.pop("advantage_norm")
+    d["normalize_advantage"] = norm != "none"
+    d["advantage_scope"] = "minibatch" if norm == "minibatch" else "batch"
+    if norm in ADVANTAGE_RULES:
+        d["advantage_norm"] = norm
+    if d["optimizer"] == "adam":
+        del d["optimizer"]
+    return d
 
 
 def content_id(data: Any) -> str:

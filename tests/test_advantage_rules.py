@@ -11,6 +11,8 @@ from robench.ppo.config import AdvantageRule, PPOConfig
 from robench.ppo.network import LOG_2PI, ActorCritic
 from robench.ppo.rollout import Batch, Episode
 from robench.ppo.update import make_optimizer, prepare, update
+from robench.record import migrate_ppo
+from robench.spec import ppo_id_fields
 
 
 def test_weighted_rule_by_hand():
@@ -63,10 +65,10 @@ def test_an_unknown_rule_is_refused():
     with pytest.raises(ValueError, match="advantage_norm must be"):
         PPOConfig(advantage_norm="median")
     with pytest.raises(ValueError, match="cannot be per minibatch"):
-        PPOConfig.from_dict({"advantage_norm": "weighted", "advantage_scope": "minibatch"})
+        migrate_ppo({"advantage_norm": "weighted", "advantage_scope": "minibatch"})
 
 
-# the three keys that ids have always hashed, for each value of the one knob (issue 36)
+# the three keys that ids have always hashed, for each value of the one knob
 LEGACY = {
     None: {"normalize_advantage": True, "advantage_scope": "batch"},
     "batch": {"normalize_advantage": True, "advantage_scope": "batch", "advantage_norm": "batch"},
@@ -82,26 +84,33 @@ LEGACY = {
 
 
 @pytest.mark.parametrize("norm", list(LEGACY))
-def test_the_one_knob_writes_and_reads_the_keys_ids_have_always_hashed(norm):
-    d = PPOConfig(advantage_norm=norm).to_dict()
+def test_the_id_keeps_the_keys_ids_have_always_hashed_and_a_record_reads_them_back(norm):
+    config = PPOConfig(advantage_norm=norm)
+    d = ppo_id_fields(config)
     keys = ("normalize_advantage", "advantage_scope", "advantage_norm")
     assert {k: d[k] for k in keys if k in d} == LEGACY[norm]
-    assert PPOConfig.from_dict(d) == PPOConfig(advantage_norm=norm)
-    # an older suite's keys, alone, mean the same
-    assert PPOConfig.from_dict(dict(LEGACY[norm])).advantage_norm == norm
+    assert PPOConfig.from_dict(migrate_ppo(d)) == config
+    # the config's own form: one key per knob, read back as it is
+    assert PPOConfig.from_dict(config.to_dict()) == config
+    assert not set(keys[:2]) & set(config.to_dict())
+    # the replaced keys alone, as an older record wrote them, mean the same
+    assert PPOConfig.from_dict(migrate_ppo(dict(LEGACY[norm]))).advantage_norm == norm
 
 
-def test_the_old_keys_map_once():
-    assert PPOConfig.from_dict({"normalize_advantage": False}).advantage_norm == "none"
+def test_the_replaced_keys_map_once_in_the_record_migration():
+    assert migrate_ppo({"normalize_advantage": False})["advantage_norm"] == "none"
     minibatch = {"advantage_scope": "minibatch", "advantage_norm": "batch"}
-    assert PPOConfig.from_dict(minibatch).advantage_norm == "minibatch"
+    assert migrate_ppo(minibatch)["advantage_norm"] == "minibatch"
     with pytest.raises(ValueError, match="advantage_scope"):
-        PPOConfig.from_dict({"advantage_scope": "episode"})
+        migrate_ppo({"advantage_scope": "episode"})
+    # the config itself reads only its own keys, and says what replaced an old one
+    with pytest.raises(ValueError, match="advantage_norm replaced it: write advantage_norm: none"):
+        PPOConfig.from_dict({"normalize_advantage": False})
 
 
 def test_an_unset_rule_enters_no_trial_id():
-    assert "advantage_norm" not in PPOConfig().to_dict()
-    assert PPOConfig(advantage_norm="group").to_dict()["advantage_norm"] == "group"
+    assert "advantage_norm" not in ppo_id_fields(PPOConfig())
+    assert ppo_id_fields(PPOConfig(advantage_norm="group"))["advantage_norm"] == "group"
 
 
 def _entropy_change(rule: str, seed: int) -> float:

@@ -415,7 +415,7 @@ def test_aggregate_table_refuses_what_it_cannot_compare():
 
 # ----------------------------------------------------------------------------- figures
 
-NORMALISATION = "0 = random policy, 1 = DR-G mean"
+NORMALIZATION = "0 = random policy, 1 = DR-G mean"
 
 
 def _png(path, shape):
@@ -427,7 +427,7 @@ def test_performance_profile_figure(tmp_path):
     taus = np.linspace(0.0, 2.0, 41)
     profiles = {m: ag.performance_profile_interval(s, taus, reps=200) for m, s in EXAMPLE.items()}
     out = plot_performance_profile(
-        profiles, taus, tmp_path / "profile.png", normalisation=NORMALISATION
+        profiles, taus, tmp_path / "profile.png", normalization=NORMALIZATION
     )
     assert out == tmp_path / "profile.png"
     _png(out, (420, 640))
@@ -435,7 +435,7 @@ def test_performance_profile_figure(tmp_path):
 
 def test_interval_and_improvement_figures(tmp_path):
     table = ag.aggregate_table(EXAMPLE, "dr-g", reps=200)
-    out = plot_aggregate_intervals(table, tmp_path / "intervals.png", normalisation=NORMALISATION)
+    out = plot_aggregate_intervals(table, tmp_path / "intervals.png", normalization=NORMALIZATION)
     _png(out, (190, 840))  # 1 + 0.45 inch per method, 100 dpi
     out = plot_probability_of_improvement(table, tmp_path / "poi.png", reference="dr-g")
     _png(out, (185, 720))  # only db-uor: 1.4 + 0.45 inch, 7.2 wide (a whole title, issue 37)
@@ -446,22 +446,22 @@ def test_figures_refuse_bad_input(tmp_path):
     good = (np.array([1.0, 0.5]),) * 3
     png = tmp_path / "x.png"
     with pytest.raises(ValueError, match="no profiles"):
-        plot_performance_profile({}, taus, png, normalisation=NORMALISATION)
+        plot_performance_profile({}, taus, png, normalization=NORMALIZATION)
     with pytest.raises(
         ValueError, match=r"profile of 'dr-g' has shapes \[\(3,\), \(2,\), \(2,\)\]"
     ):
-        plot_performance_profile({"dr-g": (np.ones(3), *good[1:])}, taus, png, normalisation="")
+        plot_performance_profile({"dr-g": (np.ones(3), *good[1:])}, taus, png, normalization="")
     with pytest.raises(ValueError, match="profile of 'dr-g' must be finite"):
         plot_performance_profile(
-            {"dr-g": (np.array([1.0, np.nan]), *good[1:])}, taus, png, normalisation=""
+            {"dr-g": (np.array([1.0, np.nan]), *good[1:])}, taus, png, normalization=""
         )
     with pytest.raises(ValueError, match="at least 2 thresholds"):
-        plot_performance_profile({"dr-g": good}, [0.0], png, normalisation="")
+        plot_performance_profile({"dr-g": good}, [0.0], png, normalization="")
     table = ag.aggregate_table(EXAMPLE, "dr-g", reps=50)
     with pytest.raises(ValueError, match=r"lacks the columns \['mean_lo'\]"):
-        plot_aggregate_intervals(table.drop(columns="mean_lo"), png, normalisation="")
+        plot_aggregate_intervals(table.drop(columns="mean_lo"), png, normalization="")
     with pytest.raises(ValueError, match="no rows"):
-        plot_aggregate_intervals(table.iloc[:0], png, normalisation="")
+        plot_aggregate_intervals(table.iloc[:0], png, normalization="")
     with pytest.raises(ValueError, match="reference 'mrpo' is not in the table"):
         plot_probability_of_improvement(table, png, reference="mrpo")
     with pytest.raises(ValueError, match="no method besides the reference"):

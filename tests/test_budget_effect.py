@@ -66,8 +66,8 @@ def _gap(report, method: str, test_set: str, seeds=None) -> float:
     """(mean method − mean DR-G) / (mean DR-G − random): DR-G's mean over the same seeds."""
     refs = report.references
     low = refs[(refs.test_set == test_set) & (refs.metric == "worst10")].iloc[0].low
-    x = _values(report.normalised, method, test_set, seeds).mean()
-    y = _values(report.normalised, "dr-g", test_set, seeds).mean()
+    x = _values(report.normalized, method, test_set, seeds).mean()
+    y = _values(report.normalized, "dr-g", test_set, seeds).mean()
     return (x - y) / (y - low)
 
 

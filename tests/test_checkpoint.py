@@ -149,7 +149,7 @@ def test_a_corrupt_checkpoint_is_discarded_with_a_note_and_the_trial_restarts(tm
     subprocess.run(_run(path, straight), check=True, capture_output=True)
     from robench.study.suite import load_suite
 
-    tid = load_suite(path).trials[0].trial_id()
+    tid = load_suite(path).trials[0].id
     ckpts = tmp_path / "bad" / "ckpt" / ".checkpoints"
     ckpts.mkdir(parents=True)
     (ckpts / f"{tid}.npz").write_bytes(b"PK\x03\x04 not really a zip")

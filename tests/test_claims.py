@@ -20,7 +20,7 @@ def frame(scores: dict[str, dict[str, list[float]]], metric: str = "E1") -> Simp
         for t, values in tasks.items()
         for s in values
     ]
-    return SimpleNamespace(normalised=pd.DataFrame(rows), test_sets=["in-range"])
+    return SimpleNamespace(normalized=pd.DataFrame(rows), test_sets=["in-range"])
 
 
 def test_iqm_difference_by_hand():

@@ -86,7 +86,7 @@ def test_losing_a_node_costs_only_the_iterations_since_its_checkpoint(tmp_path):
     assert (summary.done, summary.failed) == (6, 0)
     lost = {}
     for t in suite.trials:
-        tid = t.trial_id()
+        tid = t.id
         info = json.loads((tmp_path / "ray" / "cluster" / tid / "trial.json").read_text())
         if info["attempts"] > 1:
             (attempt,) = info["lost_attempts"]
@@ -103,7 +103,7 @@ def test_losing_a_node_costs_only_the_iterations_since_its_checkpoint(tmp_path):
         if attempt["reached_iteration"]:
             assert attempt["resumed_from_iteration"] >= attempt["reached_iteration"] - 2
     for t in suite.trials:
-        tid = t.trial_id()
+        tid = t.id
         for got, want in zip(
             _files(tmp_path / "ray" / "cluster" / tid), _files(tmp_path / "local" / "cluster" / tid)
         ):
@@ -159,7 +159,7 @@ def test_after_the_driver_dies_a_rerun_resumes_on_the_cluster(tmp_path):
     print(summary[-300:])
     assert "resumed from a checkpoint" in summary
     for t in suite.trials:
-        tid = t.trial_id()
+        tid = t.id
         info = json.loads((store / tid / "trial.json").read_text())
         if info.get("resumed_from_iteration"):
             print(f"{tid}: resumed from iteration {info['resumed_from_iteration']}")
@@ -219,7 +219,7 @@ def test_a_run_on_a_cluster_with_token_authentication_equals_a_local_run(tmp_pat
     print(f"authenticated run: {' '.join(run.stdout.split())[-160:]} ({seconds:.0f} s)")
     assert "2 trained" in run.stdout
     for t in suite.trials:
-        tid = t.trial_id()
+        tid = t.id
         for got, want in zip(
             _files(tmp_path / "r" / "token" / tid), _files(tmp_path / "local" / "token" / tid)
         ):

@@ -44,7 +44,7 @@ def store(tmp_path_factory):
     root = tmp_path_factory.mktemp("later")
     suite = build_suite(TINY)
     run_suite(suite, root, LocalExecutor(1))
-    return root, [root / "later" / t.trial_id() for t in suite.trials]
+    return root, [root / "later" / t.id for t in suite.trials]
 
 
 def _invoke(*args: str):

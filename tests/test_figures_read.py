@@ -67,7 +67,7 @@ def table(min_runs: int) -> pd.DataFrame:
 
 @pytest.mark.parametrize("min_runs", [1, 3])
 def test_no_marker_sits_on_the_frame_of_the_aggregate_figure(tmp_path, drawn, min_runs):
-    plots.plot_aggregate_intervals(table(min_runs), tmp_path / "a.png", normalisation="0 = x")
+    plots.plot_aggregate_intervals(table(min_runs), tmp_path / "a.png", normalization="0 = x")
     (fig,) = drawn
     # the lowest (EPOpt at 0.7, its CI from 0.6) and the highest (DB-UOR at 2.9, to 3.0)
     lowest, highest = (0.7, 2.9) if min_runs < 2 else (0.6, 3.0)

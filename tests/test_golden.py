@@ -157,7 +157,7 @@ def test_golden_outputs(method, write_golden):
     measured = {}
     for task in TASKS:
         spec = golden_spec(method, task)
-        measured[spec.resolve()["task"]] = digest(spec)
+        measured[spec.resolved["task"]] = digest(spec)
     if write_golden:
         path.parent.mkdir(parents=True, exist_ok=True)
         body = {

@@ -77,8 +77,8 @@ def test_the_reference_is_resampled_with_the_comparators_draws():
             x, y, inference.Reference(0.0), inference.Reference(1.0, y, shares="y")
         )
     }
-    p1, b1 = inference.renormalised_replicates(fixed, inference.mean_difference_of, reps=400)
-    p2, b2 = inference.renormalised_replicates(shared, inference.mean_difference_of, reps=400)
+    p1, b1 = inference.renormalized_replicates(fixed, inference.mean_difference_of, reps=400)
+    p2, b2 = inference.renormalized_replicates(shared, inference.mean_difference_of, reps=400)
     assert p1 == p2 == pytest.approx(2.0 - 1.0)  # the point uses the reference's mean, 1
     # in each replicate the shared reference is the resampled y's own mean, so y scores
     # exactly 1 on average and x scores 2 / mean(y*): by hand on the draws

@@ -95,7 +95,7 @@ def _store():
 
 def test_summary_and_last_line():
     plan, runs = _store()
-    robots = report.summarise(runs, plan)
+    robots = report.summarize(runs, plan)
     assert [r.plan.task for r in robots] == ["hopper", "walker2d", "reacher"]
     hopper, walker, reacher = robots
     assert (hopper.robench.mean, hopper.sb3.mean) == (2100.0, 2000.0)
@@ -147,7 +147,7 @@ def test_pace_reads_the_mean_curves_at_shares_of_the_budget():
 def test_docs_table_fills_the_marked_block(tmp_path):
     plan, runs = _store()
     notes = {"hopper": ("2382.86 ± 271.74", "a budget")}
-    table = report.docs_table(report.summarise(runs, plan), notes, runs)
+    table = report.docs_table(report.summarize(runs, plan), notes, runs)
     lines = table.splitlines()
     assert len(lines) == (2 + 3) + 1 + (2 + 3) + 1 + (2 + 3)
     # pace: run()'s curves are (500: score/2, 1000: score); 1000 env steps in 2 s of training
@@ -248,7 +248,7 @@ def test_eval_curve_thresholds():
 def test_figure_is_written(tmp_path):
     plan, runs = _store()
     path = tmp_path / "curves.png"
-    report.plot_curves(runs, report.summarise(runs, plan), path)
+    report.plot_curves(runs, report.summarize(runs, plan), path)
     assert path.stat().st_size > 10_000
 
 

@@ -106,7 +106,7 @@ def test_mrpo_kappa_rule_by_hand():
     np.testing.assert_array_equal(m2.weigh(episodes(returns, params), 0), [1, 1, 1, 1, 1])
 
 
-def test_mrpo_compares_returns_on_the_normalised_reward_scale():
+def test_mrpo_compares_returns_on_the_normalized_reward_scale():
     # raw returns differ by hundreds, so κ·d ≤ 2κ would drop nothing; on the normalised scale
     # (here raw / 100) an episode that beats the worst by less than κ × distance is dropped
     m = setup("mrpo", worst_fraction=0.25, kappa0=1.0, kappa_final=1.0)

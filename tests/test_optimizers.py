@@ -47,8 +47,11 @@ def test_adam_keeps_its_checkpoint_names_and_round_trips():
 
 
 def test_the_config_names_the_optimiser_and_adam_leaves_ids_alone():
-    assert PPOConfig().optimizer == "adam" and "optimizer" not in PPOConfig().to_dict()
-    assert PPOConfig(optimizer="sgd").to_dict()["optimizer"] == "sgd"
+    from robench.spec import ppo_id_fields
+
+    assert PPOConfig().optimizer == "adam" and "optimizer" not in ppo_id_fields(PPOConfig())
+    assert ppo_id_fields(PPOConfig(optimizer="sgd"))["optimizer"] == "sgd"
+    assert PPOConfig().to_dict()["optimizer"] == "adam"  # the config's own form has every knob
     with pytest.raises(ValueError, match="optimizer must be 'adam' or 'sgd'"):
         PPOConfig(optimizer="adamw")
 

@@ -159,5 +159,5 @@ def test_trial_ids_are_the_same_whether_the_plugins_ran_or_not(tmp_path):
     assert not ran.exists() and unrun.unchecked == {"methods": ["canary-f"]}
     loaded = load_suite(path)
     assert ran.exists() and loaded.unchecked == {}
-    same = [t.trial_id() for t in loaded.trials if t.spec.method == "dr-g"]
-    assert same == [t.trial_id() for t in unrun.trials]
+    same = [t.id for t in loaded.trials if t.spec.method == "dr-g"]
+    assert same == [t.id for t in unrun.trials]

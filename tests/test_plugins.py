@@ -184,7 +184,7 @@ def test_a_changed_plugin_is_a_new_trial(tmp_path):
 
         methods.unregister("mine-x")  # a new process in real use; here the same one
         try:
-            ids.append(load_suite(suite).trials[0].trial_id())
+            ids.append(load_suite(suite).trials[0].id)
         except SuiteError as exc:  # pragma: no cover - explains a failure
             raise AssertionError(str(exc)) from None
     methods.unregister("mine-x")

@@ -372,7 +372,7 @@ def test_budgets_in_iterations_and_episodes_and_the_curve_diagnostics():
         train(task, make_method("dr-g"), cfg, 0, 0)
 
 
-def test_trainer_gives_methods_returns_on_the_normalised_reward_scale():
+def test_trainer_gives_methods_returns_on_the_normalized_reward_scale():
     seen = []
 
     class Spy(type(make_method("dr-g"))):
@@ -427,13 +427,13 @@ def test_reward_scale_within_an_episode_is_gymnasiums_too():
 
     env = NormalizeReward(Replay(), gamma=0.95)
     env.reset()
-    normalised = [env.step(np.zeros(1))[1] for _ in range(40)]
+    normalized = [env.step(np.zeros(1))[1] for _ in range(40)]
     batch = _batch([rewards], [1.0])
     scale = RewardScale(0.95)
     scale.update(batch)
     np.testing.assert_allclose(scale.rms.var, env.return_rms.var, rtol=1e-12)
     # the last reward is divided by the final statistic in both
-    assert rewards[-1] / scale.scale == pytest.approx(float(normalised[-1]), rel=1e-12)
+    assert rewards[-1] / scale.scale == pytest.approx(float(normalized[-1]), rel=1e-12)
 
 
 def test_scaled_rewards_by_hand_and_returns_stay_raw():

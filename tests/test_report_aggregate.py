@@ -102,9 +102,9 @@ def by_hand() -> dict[str, dict[str, np.ndarray]]:
     }
 
 
-def test_normalised_scores_by_hand(store):
+def test_normalized_scores_by_hand(store):
     r = build_report(store, references=NUMBERS)
-    n = r.normalised
+    n = r.normalized
     for metric in ("E0", "E1", "E21", "worst10"):  # a trial's returns are all equal
         for method, tasks in by_hand().items():
             for task, expected in tasks.items():
@@ -310,7 +310,7 @@ def test_figures_and_exports(store, tmp_path):
     refs = pd.read_csv(tmp_path / "out" / "references.csv")
     assert len(refs) == 2 * 4 * 2  # test sets x metrics x tasks
     assert set(refs["low_source"]) == {"fixed"} and set(refs["high_source"]) == {"DR-G mean"}
-    assert len(pd.read_csv(tmp_path / "out" / "normalised.csv")) == len(r.normalised)
+    assert len(pd.read_csv(tmp_path / "out" / "normalised.csv")) == len(r.normalized)
     md = (tmp_path / "out" / "report.md").read_text()
     assert "## Statistics across tasks" in md and "![profile-E1](profile-E1.png)" in md
     assert "0 = -10 (Hopper: 0), 1 = DR-G mean, per task and test set" in md

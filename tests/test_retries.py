@@ -53,7 +53,7 @@ def test_a_lost_worker_is_retried_from_its_checkpoint_and_ends_as_a_straight_run
     suite = build_suite(SUITE)
     straight = run_suite(suite, tmp_path / "straight", LocalExecutor(workers=1))
     assert straight.done == 2
-    victim = suite.trials[0].trial_id()
+    victim = suite.trials[0].id
     executor = LocalExecutor(workers=2)
     events = KillOnce(executor, victim, at=4, checkpoints=tmp_path / "r" / "retry" / ".checkpoints")
     summary = run_suite(suite, tmp_path / "r", executor, events, checkpoint_every_s=EVERY_ITERATION)
@@ -66,21 +66,19 @@ def test_a_lost_worker_is_retried_from_its_checkpoint_and_ends_as_a_straight_run
     assert lost["reached_iteration"] >= 4 and 1 <= lost["resumed_from_iteration"] <= 8
     assert info["resumed_from_iteration"] == lost["resumed_from_iteration"]
     for t in suite.trials:
-        tid = t.trial_id()
+        tid = t.id
         for got, want in zip(
             _files(tmp_path / "r" / "retry" / tid), _files(tmp_path / "straight" / "retry" / tid)
         ):
             pd.testing.assert_frame_equal(got, want)
-    other = json.loads(
-        (tmp_path / "r" / "retry" / suite.trials[1].trial_id() / "trial.json").read_text()
-    )
+    other = json.loads((tmp_path / "r" / "retry" / suite.trials[1].id / "trial.json").read_text())
     assert other["attempts"] == 1 and "lost_attempts" not in other
 
 
 def test_without_retries_a_lost_trial_is_stored_as_failed(tmp_path):
     suite = build_suite({**SUITE, "seeds": [2]})
     executor = LocalExecutor(workers=2)
-    victim = suite.trials[0].trial_id()
+    victim = suite.trials[0].id
     summary = run_suite(
         suite,
         tmp_path,
@@ -116,7 +114,7 @@ def test_a_trial_whose_own_code_raises_is_not_retried(tmp_path):
     suite = load_suite(tmp_path / "s.yaml")
     summary = run_suite(suite, tmp_path / "r", LocalExecutor(workers=2), retries=3)
     assert (summary.done, summary.failed, summary.retried) == (0, 1, 0)
-    folder = tmp_path / "r" / "retry" / suite.trials[0].trial_id()
+    folder = tmp_path / "r" / "retry" / suite.trials[0].id
     assert json.loads((folder / "trial.json").read_text())["attempts"] == 1
     assert "boom: a bug in the method" in (folder / "error.txt").read_text()
 

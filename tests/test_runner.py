@@ -157,7 +157,7 @@ def test_local_and_ray_give_identical_results(tmp_path):
             checkpoint_every_s=1e-9,
         )
         assert rows and ckpts and straight["status"] == "done"
-        (resumed,) = RayExecutor().run([spec], resume={spec.trial_id(): ckpts[0]})
+        (resumed,) = RayExecutor().run([spec], resume={spec.id: ckpts[0]})
         assert resumed["info"]["resumed_from_iteration"] == 1
         assert resumed["eval_csv"] == straight["eval_csv"]
     finally:

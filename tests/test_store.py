@@ -59,7 +59,7 @@ def test_a_trial_is_done_only_when_its_files_are_complete(tmp_path):
     suite = build_suite(TINY)
     run_suite(suite, tmp_path, LocalExecutor(1))
     store = TrialStore(tmp_path, "tiny")
-    ids = [t.trial_id() for t in suite.trials]
+    ids = [t.id for t in suite.trials]
     assert store.done_ids() == set(ids)
     a, b, c = (store.path(i) for i in ids)
     (a / "trial.json").write_text('{"spec": ')  # truncated

@@ -252,7 +252,7 @@ def test_good_suite_expands(tmp_path):
         ("db-uor", 0.0),
         ("db-uor", 1.0),
     }
-    ids = [t.trial_id() for t in suite.trials]
+    ids = [t.id for t in suite.trials]
     assert len(set(ids)) == 8
 
 
@@ -283,16 +283,16 @@ def test_include_overlay_changes_the_trials(tmp_path):
     tuned = load_suite(write(tmp_path, GOOD + "include: [tuned.yaml]\n", "with.yaml"))
     epopt = next(t for t in tuned.trials if t.spec.method == "epopt")
     assert epopt.spec.method_config["epsilon"] == 0.5 and epopt.spec.ppo["actor_lr"] == 1e-3
-    assert {t.trial_id() for t in base.trials}.isdisjoint({t.trial_id() for t in tuned.trials})
+    assert {t.id for t in base.trials}.isdisjoint({t.id for t in tuned.trials})
 
 
 def test_paper_suite_is_360_trials_with_stable_ids():
     suite = load_suite("suites/paper.yaml")
     assert len(suite.trials) == 6 * (4 + 2 * 3) * 6 == 360
-    ids = [t.trial_id() for t in suite.trials]
+    ids = [t.id for t in suite.trials]
     assert len(set(ids)) == 360
     code = (
-        "from robench.study.suite import load_suite; print(','.join(t.trial_id() for t in "
+        "from robench.study.suite import load_suite; print(','.join(t.id for t in "
         "load_suite('suites/paper.yaml').trials))"
     )
     again = subprocess.run(
@@ -368,7 +368,7 @@ def test_budget_units_and_per_method_overrides(tmp_path):
     assert str(by["epopt"]) == "1,000 env steps"
     assert suite.budget_totals() == {"iterations": 28, "episodes": 180, "env_steps": 2000}
     # the unit is part of the trial id: 7 iterations is not 7 env steps
-    ids = {t.budget.unit: t.trial_id() for t in suite.trials}
+    ids = {t.budget.unit: t.id for t in suite.trials}
     assert len(set(ids.values())) == 3
 
 
@@ -484,7 +484,7 @@ def test_report_block_changes_no_trial_id(tmp_path):
         "report:\n  references: {low: random, high: epopt, tasks: {inverted-pendulum: {low: 0}}}\n"
     )
     with_block = load_suite(write(tmp_path, GOOD + block, "with.yaml"))
-    assert [t.trial_id() for t in with_block.trials] == [t.trial_id() for t in plain.trials]
+    assert [t.id for t in with_block.trials] == [t.id for t in plain.trials]
     assert with_block.references.high == "epopt"
     assert with_block.references.for_task("inverted-pendulum") == {"low": 0.0, "high": "epopt"}
 
@@ -649,7 +649,7 @@ def test_a_whole_float_is_still_the_integer_it_reads_as(tmp_path):
         coerce("n", int, 1.0e16)
     whole = load_suite(write(tmp_path, GOOD.replace("epsilon: 0.2", "episodes_per_round: 8.0")))
     exact = load_suite(write(tmp_path, GOOD.replace("epsilon: 0.2", "episodes_per_round: 8"), "8"))
-    assert [t.trial_id() for t in whole.trials] == [t.trial_id() for t in exact.trials]
+    assert [t.id for t in whole.trials] == [t.id for t in exact.trials]
 
 
 def test_docs_list_every_ppo_setting():

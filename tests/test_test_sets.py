@@ -160,7 +160,7 @@ def test_default_test_sets_keep_every_trial_id():
     # The id hashes resolve(); its evaluation part must be exactly what it was before test sets
     # existed (other parts, such as PPO settings, change on their own schedule).
     spec = TrialSpec("dr-u", "hopper", 0, 1000)
-    assert spec.resolve()["evaluation"] == {
+    assert spec.resolved["evaluation"] == {
         "test_size": 100,
         "episodes": 1,
         "seed": 0,
@@ -170,13 +170,13 @@ def test_default_test_sets_keep_every_trial_id():
         "deterministic": True,
     }
     same = TrialSpec("dr-u", "hopper", 0, 1000, evaluation=EvalConfig(test_sets=["in-range"]))
-    assert same.trial_id() == spec.trial_id()
+    assert same.id == spec.id
     both = EvalConfig(test_sets=["in-range", "out-of-range"])
     other = TrialSpec("dr-u", "hopper", 0, 1000, evaluation=both)
-    assert other.resolve()["evaluation"]["test_sets"] == ["in-range", "out-of-range"]
-    assert other.trial_id() != spec.trial_id()
+    assert other.resolved["evaluation"]["test_sets"] == ["in-range", "out-of-range"]
+    assert other.id != spec.id
     again = TrialSpec.from_dict(json.loads(json.dumps(other.to_dict())))
-    assert again.trial_id() == other.trial_id()
+    assert again.id == other.id
     # a suite without test_sets resolves as before
     smoke = robench.load_suite(Path(__file__).parent.parent / "suites" / "smoke.yaml")
     assert all("test_sets" not in t.resolved["evaluation"] for t in smoke.trials)
@@ -206,7 +206,7 @@ def sets_store(tmp_path_factory):
     root = tmp_path_factory.mktemp("store")
     suite = build_suite(TINY)
     run_suite(suite, root, LocalExecutor(1))
-    return root, suite.trials[0].trial_id()
+    return root, suite.trials[0].id
 
 
 def test_a_trial_evaluates_on_every_set(sets_store):

@@ -51,7 +51,7 @@ def test_tiny_study_resumes_and_writes_an_overlay(suite, tmp_path):
     t = next(t for t in tuned.trials if t.spec.method == "db-uor")
     assert t.spec.ppo["actor_lr"] == pytest.approx(best.params["ppo.actor_lr"])
     assert t.spec.method_config["blocks"] == best.params["blocks_per_parameter"] ** 2
-    assert t.trial_id() != next(x for x in suite.trials if x.spec.method == "db-uor").trial_id()
+    assert t.id != next(x for x in suite.trials if x.spec.method == "db-uor").id
     result = CliRunner().invoke(app, ["check", str(suite.path.parent / "with.yaml")])
     assert result.exit_code == 0, result.output
     assert overlay.read_text().startswith("# Tuned by `robench tune`")

@@ -38,11 +38,11 @@ def test_shares_of_the_budget():
 
 
 def test_a_curve_enters_the_id_only_when_asked_for():
-    assert "curve" not in _spec().resolve()["evaluation"]
+    assert "curve" not in _spec().resolved["evaluation"]
     with_curve = _spec({"every": 0.5, "size": 4})
-    assert with_curve.resolve()["evaluation"]["curve"] == {"every": 0.5, "size": 4}
-    assert with_curve.trial_id() != _spec().trial_id()
-    assert TrialSpec.from_dict(with_curve.to_dict()).trial_id() == with_curve.trial_id()
+    assert with_curve.resolved["evaluation"]["curve"] == {"every": 0.5, "size": 4}
+    assert with_curve.id != _spec().id
+    assert TrialSpec.from_dict(with_curve.to_dict()).id == with_curve.id
 
 
 def test_the_validation_set_is_none_of_the_test_sets():

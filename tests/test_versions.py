@@ -24,7 +24,7 @@ def test_initial_versions_enter_no_id():
     assert Versions(1, 0, 3).in_id() == {"core": 1}
     assert Versions(0, 2, 0).in_id() == {"method": 2}
     spec = TrialSpec("dr-g", "hopper", 2, 1000)
-    assert "versions" not in spec.resolve()
+    assert "versions" not in spec.resolved
     assert spec.versions() == Versions(CORE_VERSION, 0, 0)
 
 
@@ -32,16 +32,16 @@ def test_a_bumped_method_or_core_version_is_a_new_trial(monkeypatch):
     from robench.methods.dr import DRGaussian
 
     spec = TrialSpec("dr-g", "hopper", 2, 1000)
-    before = spec.trial_id()
+    before = spec.id
     monkeypatch.setattr(DRGaussian, "version", 1)
-    assert spec.resolve()["versions"] == {"method": 1}
-    bumped = spec.trial_id()
+    assert spec.resolved["versions"] == {"method": 1}
+    bumped = spec.id
     assert bumped != before
-    assert TrialSpec("dr-u", "hopper", 2, 1000).resolve().get("versions") is None  # only dr-g
+    assert TrialSpec("dr-u", "hopper", 2, 1000).resolved.get("versions") is None  # only dr-g
     monkeypatch.setattr("robench.spec.CORE_VERSION", 1)
-    assert spec.resolve()["versions"] == {"core": 1, "method": 1}
+    assert spec.resolved["versions"] == {"core": 1, "method": 1}
     assert spec.versions() == Versions(1, 1, 0)
-    assert spec.trial_id() not in (before, bumped)
+    assert spec.id not in (before, bumped)
 
 
 def test_format_0_records_are_migrated_once():
@@ -93,7 +93,7 @@ def test_reference_store_is_current_whatever_the_source_bytes(tmp_path, monkeypa
     manifest = json.loads((REFERENCE / "reduced" / "suite.json").read_text())
     # the UOR methods are at version 1 since the ablation (issue 23): their trials, and only
     # theirs, are new ones; at their version 0 the store is the whole plan
-    now = {t.trial_id(): t for t in load_suite(ROOT / "suites" / "reduced-first.yaml").trials}
+    now = {t.id: t for t in load_suite(ROOT / "suites" / "reduced-first.yaml").trials}
     assert {t.spec.method for tid, t in now.items() if tid not in manifest["trials"]} == {
         "db-uor",
         "df-uor",
@@ -107,4 +107,4 @@ def test_reference_store_is_current_whatever_the_source_bytes(tmp_path, monkeypa
     suite = load_suite(ROOT / "suites" / "reduced-first.yaml")
     summary = run_suite(suite, tmp_path, LocalExecutor(workers=1))
     assert (summary.total, summary.skipped, summary.stale) == (90, 90, 0)
-    assert sorted(manifest["trials"]) == sorted(t.trial_id() for t in suite.trials)
+    assert sorted(manifest["trials"]) == sorted(t.id for t in suite.trials)

@@ -201,68 +201,39 @@ class PPOConfig:
                 raise FieldError(name, message.removeprefix(f"{name} "), f"PPOConfig: {message}")
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of every field, with :attr:`advantage_norm` written as the three
-        keys it replaced, as ids have always hashed them: ``normalize_advantage``,
-        ``advantage_scope`` and, only for a rule set by name, ``advantage_norm``."""
+        """JSON-ready dict of every field, one key per knob; :meth:`from_dict` turns it back.
+        (A trial id hashes another form, :func:`robench.spec.ppo_id_fields`, which keeps the
+        keys ids have always hashed.)"""
         d = asdict(self)
         d["hidden_sizes"] = list(self.hidden_sizes)
-        norm = d.pop("advantage_norm")
-        d["normalize_advantage"] = norm != "none"
-        d["advantage_scope"] = "minibatch" if norm == "minibatch" else "batch"
-        if norm in ADVANTAGE_RULES:
-            d["advantage_norm"] = norm
-        if d["optimizer"] == "adam":  # the default before the field existed: ids unchanged
-            del d["optimizer"]
-        return d
-
-    @staticmethod
-    def _one_knob(d: dict[str, Any]) -> dict[str, Any]:
-        """``d`` with the keys :attr:`advantage_norm` replaced mapped onto it: what every
-        stored trial and every older suite wrote (``to_dict`` still writes them)."""
-        if "normalize_advantage" not in d and "advantage_scope" not in d:
-            return d
-        from robench._typing import FieldError, coerce_fields
-
-        d = dict(d)
-        legacy = coerce_fields(
-            _LegacyAdvantage,
-            {k: d.pop(k) for k in ("normalize_advantage", "advantage_scope") if k in d},
-        )
-        on, scope = legacy.get("normalize_advantage", True), legacy.get("advantage_scope", "batch")
-        if scope not in ("batch", "minibatch"):
-            raise FieldError("advantage_scope", "must be 'batch' or 'minibatch'")
-        norm = d.get("advantage_norm")
-        if not on:
-            d["advantage_norm"] = "none"  # no rule ever acted without normalize_advantage
-        elif scope == "minibatch":
-            if norm not in (None, "batch", "minibatch"):
-                raise FieldError(
-                    "advantage_norm",
-                    f"{norm!r} standardises the whole batch; it cannot be per minibatch "
-                    "(advantage_scope: minibatch)",
-                )
-            d["advantage_norm"] = "minibatch"
         return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> PPOConfig:
-        """Inverse of :meth:`to_dict`; unknown keys are an error that names the valid ones."""
-        d = cls._one_knob(d)
+        """Inverse of :meth:`to_dict`; unknown keys are an error that names the valid ones.
+        A stored record's PPO settings are read through :func:`robench.record.migrate_ppo`."""
         names = {f.name for f in fields(cls)}
         unknown = set(d) - names
         if unknown:
-            from robench.registry import did_you_mean
-
             key = sorted(unknown)[0]
-            raise ValueError(f"ppo: unknown setting {key!r}{did_you_mean(key, names)}")
+            raise ValueError(f"ppo: unknown setting {key!r}{unknown_setting_hint(key, names)}")
         from robench._typing import coerce_fields
 
         return cls(**coerce_fields(cls, dict(d)))
 
 
-@dataclass
-class _LegacyAdvantage:
-    """The two keys :attr:`PPOConfig.advantage_norm` replaced, typed for their coercion."""
+REPLACED_KEYS = {
+    "normalize_advantage": "advantage_norm: none (for false)",
+    "advantage_scope": "advantage_norm: minibatch (for minibatch)",
+}
+"""Keys an older robench wrote that one knob replaced, and what to write instead."""
 
-    normalize_advantage: bool = True
-    advantage_scope: str = "batch"
+
+def unknown_setting_hint(key: str, names) -> str:
+    """What follows "unknown setting 'key'": the replacement of a replaced key, else the
+    closest valid names."""
+    if key in REPLACED_KEYS:
+        return f"; advantage_norm replaced it: write {REPLACED_KEYS[key]}"
+    from robench.registry import did_you_mean
+
+    return did_you_mean(key, names)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from robench.method import Episode  # re-exported: the rollout makes them
+from robench.episode import Episode  # re-exported: the rollout makes them
 from robench.ppo.policy import LOG_2PI, Policy
 from robench.stepping import GymStepper, Stepper
 

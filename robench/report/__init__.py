@@ -26,7 +26,7 @@ from robench.report.diagnostics import training_diagnostics
 from robench.report.names import method_label, task_label
 from robench.report.references import (
     REFERENCES_FILE,
-    normalisation_sentence,
+    normalization_sentence,
     random_reference_returns,
     suite_references,
 )
@@ -52,7 +52,7 @@ __all__ = [
     "aggregate_scores",
     "build_report",
     "method_label",
-    "normalisation_sentence",
+    "normalization_sentence",
     "paper_tables",
     "parse_reference_options",
     "parse_report_block",

@@ -13,7 +13,7 @@ import pandas as pd
 from robench.report.names import method_label, task_label
 from robench.report.references import (
     check_references,
-    normalisation_sentence,
+    normalization_sentence,
     random_reference_returns,
     reference_text,
     suite_references,
@@ -43,7 +43,7 @@ def add_aggregates(
     check_references(refs, report.tasks, report.methods)
     report.aggregate_notes = notes
     info: dict[str, Any] = {
-        "normalisation": normalisation_sentence(refs, report.tasks),
+        "normalisation": normalization_sentence(refs, report.tasks),
         "reference": BASELINE,
         "reps": reps,
         "seed": seed,
@@ -82,7 +82,7 @@ def add_aggregates(
             )
         if "unwritable" in cache:
             notes.append(f"the random policy's returns could not be cached ({cache['unwritable']})")
-    agg, refs_frame, normalised, left_out = _aggregates(
+    agg, refs_frame, normalized, left_out = _aggregates(
         report.table,
         report.scores,
         specs,
@@ -93,9 +93,9 @@ def add_aggregates(
         reps,
         seed,
     )
-    report.aggregate, report.references, report.normalised = agg, refs_frame, normalised
+    report.aggregate, report.references, report.normalized = agg, refs_frame, normalized
     notes += left_out
-    if refs.claims and not normalised.empty:
+    if refs.claims and not normalized.empty:
         from robench.report.claims import assess_claims, claims_coverage
 
         claims = assess_claims(
@@ -189,11 +189,11 @@ def _aggregates(
                 sel = rows_of.get((method, task))
                 if sel is None or sel.empty:
                     continue
-                normalised = aggregate.normalize_scores(
+                normalized = aggregate.normalize_scores(
                     {task: sel["value"].to_numpy()}, {task: lo}, {task: hi}
                 )[task]
-                per_method.setdefault(method, {})[task] = normalised
-                for row, score in zip(sel.itertuples(), normalised):
+                per_method.setdefault(method, {})[task] = normalized
+                for row, score in zip(sel.itertuples(), normalized):
                     norm_rows.append(
                         {
                             "test_set": test_set,
@@ -233,7 +233,7 @@ def _aggregates(
     return (
         pd.DataFrame(agg_rows, columns=["test_set", "metric", *aggregate.TABLE_COLUMNS]),
         pd.DataFrame(ref_rows, columns=REFERENCE_COLUMNS),
-        pd.DataFrame(norm_rows, columns=NORMALISED_COLUMNS),
+        pd.DataFrame(norm_rows, columns=NORMALIZED_COLUMNS),
         notes,
     )
 
@@ -248,7 +248,7 @@ REFERENCE_COLUMNS = [
     "high_source",
     "used",
 ]
-NORMALISED_COLUMNS = [
+NORMALIZED_COLUMNS = [
     "test_set",
     "metric",
     "task",
@@ -280,7 +280,7 @@ def aggregate_scores(
     if agg.empty:
         return {}
     kept = agg[(agg.test_set == test_set) & (agg.metric == metric)]["method"].tolist()
-    n = report.normalised
+    n = report.normalized
     n = n[(n.test_set == test_set) & (n.metric == metric)]
     out: dict[str, dict[str, np.ndarray]] = {}
     for method in kept:

@@ -174,7 +174,7 @@ def holm_verdict(unadjusted: str, p_for_holm: float, p_against_holm: float) -> s
 
 
 def _frame(report: Report, test_set: str, metric: str) -> pd.DataFrame:
-    n = report.normalised
+    n = report.normalized
     return n[(n.test_set == test_set) & (n.metric == metric)]
 
 
@@ -260,9 +260,9 @@ def _validation_strongest(report: Report, claim: Claim) -> str | None:
 
 
 def _test_strongest(frame: pd.DataFrame, claim: Claim, mine: dict, min_runs: int) -> str | None:
-    normalised = {m: _scores(frame, m, min_runs) for m in claim.against}
+    normalized = {m: _scores(frame, m, min_runs) for m in claim.against}
     best, best_iqm = None, -np.inf
-    for rival, theirs in normalised.items():
+    for rival, theirs in normalized.items():
         tasks = sorted(set(mine) & set(theirs))
         iqm = aggregate.aggregate_iqm({t: theirs[t] for t in tasks}) if tasks else -np.inf
         if iqm > best_iqm:
@@ -276,12 +276,12 @@ def _test_strongest(frame: pd.DataFrame, claim: Claim, mine: dict, min_runs: int
 
 def _comparison(claim: Claim, runs: dict, stream, reps: int) -> dict:
     """Across tasks: the IQM difference (references resampled), P(better), p-values."""
-    point, boot = inference.renormalised_replicates(
+    point, boot = inference.renormalized_replicates(
         runs, inference.iqm_difference_of, reps=reps, seed=stream
     )
     d = inference.percentile_interval(point, boot)
-    xs = {t: r.normalised()[0] for t, r in runs.items()}
-    ys = {t: r.normalised()[1] for t, r in runs.items()}
+    xs = {t: r.normalized()[0] for t, r in runs.items()}
+    ys = {t: r.normalized()[1] for t, r in runs.items()}
     p = aggregate.probability_of_improvement_interval(xs, ys, reps=reps, seed=stream)
     threshold = -claim.margin if claim.kind == "not worse" else 0.0
     p_for, p_against = inference.p_values(boot, threshold)
@@ -307,7 +307,7 @@ def _per_task(claim, test_set, method, rivals_runs, reps, seed) -> tuple[list[di
     for rival, runs in rivals_runs.items():
         for task, r in runs.items():
             stream = aggregate._stream(seed, "task", claim.name, test_set, method, rival, task)
-            point, boot = inference.renormalised_replicates(
+            point, boot = inference.renormalized_replicates(
                 {task: r}, inference.mean_difference_of, reps=reps, seed=stream
             )
             d = inference.percentile_interval(point, boot)
@@ -461,10 +461,10 @@ def _metric_k(metric: str) -> float:
 
 def _change_row(claim, test_set, method, rival, role, late, early, streams, reps) -> dict:
     """A budget-effect row: the change of the IQM difference from ``early`` to ``late``."""
-    p_late, b_late = inference.renormalised_replicates(
+    p_late, b_late = inference.renormalized_replicates(
         late, inference.iqm_difference_of, reps=reps, seed=streams[0]
     )
-    p_early, b_early = inference.renormalised_replicates(
+    p_early, b_early = inference.renormalized_replicates(
         early, inference.iqm_difference_of, reps=reps, seed=streams[1]
     )
     d = inference.percentile_interval(p_late - p_early, b_late - b_early)
@@ -497,7 +497,7 @@ def _budget_effect_rows(report, claim, references, root, reps, seed, min_runs,
                         (stream, stream))  # fmt: skip
                 rows.append({**_change_row(*args, reps), "_refine": partial(_change_row, *args)})
     before = _early_report(report, claim, root, references, reps, seed, build)
-    if before is None or before.normalised.empty:
+    if before is None or before.normalized.empty:
         return rows
     seeds = _seeds_of(report)
     for test_set in claim.test_sets or tuple(report.test_sets):
@@ -676,7 +676,7 @@ def claims_coverage(
     (``{}`` without scores)."""
     metrics = [c.metric for c in claims if c.metric]
     names = {m for c in claims for m in (*c.methods, *c.against)}
-    n = report.normalised
+    n = report.normalized
     if not metrics or n.empty:
         return {}
     frame = n[(n.test_set == report.test_sets[0]) & n.metric.isin(metrics) & n.method.isin(names)]

@@ -85,7 +85,7 @@ def write_report_files(report: Report, out, with_paper: bool = False) -> list:
         )
         write_atomic(out / "aggregate.csv", agg.to_csv(index=False))
         write_atomic(out / "references.csv", report.references.to_csv(index=False))
-        write_atomic(out / "normalised.csv", report.normalised.to_csv(index=False))
+        write_atomic(out / "normalised.csv", report.normalized.to_csv(index=False))
         written += [out / "aggregate.csv", out / "references.csv", out / "normalised.csv"]
     if not report.claims.empty:
         write_atomic(out / "claims.csv", report.claims.to_csv(index=False))
@@ -115,20 +115,20 @@ def _aggregate_figures(report: Report, out) -> list[str]:
     for (test_set, metric), table in report.aggregate.groupby(["test_set", "metric"], sort=False):
         suffix = "" if test_set == IN_RANGE else f"-{test_set}"
         title = f"{AGGREGATE_TITLES.get(metric, metric)}, test set {test_set}"
-        normalisation = info["normalisation"]
+        normalization = info["normalisation"]
         taus, profiles = aggregate_profiles(report, test_set, metric)
         path = out / f"profile-{metric}{suffix}.png"
         plots.plot_performance_profile(
             {m: tuple(e) for m, e in profiles.items()},
             taus,
             path,
-            normalisation=normalisation.removesuffix(", per task and test set"),
+            normalization=normalization.removesuffix(", per task and test set"),
             title=f"performance profiles: {title}",
         )
         names.append(path.name)
         path = out / f"aggregate-{metric}{suffix}.png"
         plots.plot_aggregate_intervals(
-            table, path, normalisation=normalisation, title=f"across tasks: {title}"
+            table, path, normalization=normalization, title=f"across tasks: {title}"
         )
         names.append(path.name)
         if len(table) > 1:

@@ -195,7 +195,7 @@ def reference_text(value: RefValue) -> str:
     return f"{method_label(value)} mean"
 
 
-def normalisation_sentence(refs: References, tasks: Sequence[str]) -> str:
+def normalization_sentence(refs: References, tasks: Sequence[str]) -> str:
     """What a normalised score means, for the output and the figures, e.g. ``0 = random
     policy, 1 = DR-G mean, per task and test set``."""
     parts = []

@@ -86,10 +86,15 @@ def _planned(root: Path, suite: str, trials: pd.DataFrame) -> tuple[pd.DataFrame
     rows = []
     here = trials[trials["suite"] == suite] if len(trials) else trials
     status = {r.trial_id: r.status for r in here.itertuples()} if len(here) else {}
+    # a trial's k as its record has it (its resolved method's k); the plan's only for a trial
+    # not yet run
+    recorded = {}
+    if len(here) and "k" in here.columns:
+        recorded = {r.trial_id: None if pd.isna(r.k) else r.k for r in here.itertuples()}
     manifest = read_manifest(root / suite)
     if manifest is not None:
         for tid, spec in manifest["trials"].items():
-            k = spec.get("method_config", {}).get("k")
+            k = recorded[tid] if tid in recorded else spec.get("method_config", {}).get("k")
             rows.append(
                 {
                     "suite": suite,
@@ -359,7 +364,7 @@ class Report:
     test_sets: list[str] = field(default_factory=lambda: [IN_RANGE])
     aggregate: pd.DataFrame = field(default_factory=pd.DataFrame)
     references: pd.DataFrame = field(default_factory=pd.DataFrame)
-    normalised: pd.DataFrame = field(default_factory=pd.DataFrame)
+    normalized: pd.DataFrame = field(default_factory=pd.DataFrame)
     aggregate_info: dict[str, Any] = field(default_factory=dict)
     aggregate_notes: list[str] = field(default_factory=list)
     diagnostics: pd.DataFrame = field(default_factory=pd.DataFrame)
@@ -418,7 +423,7 @@ class Report:
             scores=self._in(self.scores, name),
             aggregate=self._in(self.aggregate, name),
             references=self._in(self.references, name),
-            normalised=self._in(self.normalised, name),
+            normalized=self._in(self.normalized, name),
             test_sets=[name],
         )
 

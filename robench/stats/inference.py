@@ -40,7 +40,7 @@ __all__ = [
     "interval_coverage",
     "p_values",
     "percentile_interval",
-    "renormalised_replicates",
+    "renormalized_replicates",
 ]
 
 ALPHA = 0.025
@@ -114,7 +114,7 @@ class TaskRuns:
     low: Reference
     high: Reference
 
-    def normalised(self) -> tuple[np.ndarray, np.ndarray]:
+    def normalized(self) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = self.low.mean(), self.high.mean()
         return (self.x - lo) / (hi - lo), (self.y - lo) / (hi - lo)
 
@@ -130,7 +130,7 @@ def _ref_replicates(ref: Reference, draws: dict[str, np.ndarray], rng, reps: int
     return runs[idx].mean(axis=1, keepdims=True)
 
 
-def renormalised_replicates(
+def renormalized_replicates(
     tasks: Mapping[str, TaskRuns],
     statistic: Callable[[list[np.ndarray], list[np.ndarray]], np.ndarray],
     *,
@@ -152,7 +152,7 @@ def renormalised_replicates(
         means, and its ``(reps,)`` replicates.
     """
     names = sorted(tasks)
-    xs0, ys0 = zip(*(tasks[t].normalised() for t in names))
+    xs0, ys0 = zip(*(tasks[t].normalized() for t in names))
     point = float(statistic([x[None, :] for x in xs0], [y[None, :] for y in ys0])[0])
     rng = np.random.default_rng(seed)
     xs, ys = [], []

@@ -133,6 +133,13 @@ def trial_of(trial_dir: Path):
         raise ValueError(f"{path}: not a trial record ({exc})") from None
     # the task at the version it trained on (``ant-v0``), which robench.make_task builds
     spec["task"] = str(spec.get("task", ""))
+    if isinstance(spec.get("ppo"), dict):  # recorded as ids hash it: the config's keys
+        from robench.record import migrate_ppo
+
+        try:
+            spec["ppo"] = migrate_ppo(spec["ppo"])
+        except ValueError as exc:
+            raise ValueError(f"{path}: its spec does not resolve here: {exc}") from None
     names = {f.name for f in dataclasses.fields(TrialSpec)}
     try:
         return resolve(TrialSpec.from_dict({k: v for k, v in spec.items() if k in names}))

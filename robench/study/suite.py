@@ -362,12 +362,12 @@ def _method_config(name: str, values: dict[str, Any], where: str):
 def _ppo(values: dict[str, Any], where: str) -> PPOConfig:
     """The PPO config of ``values`` (the YAML's overrides), built once where they are
     written, so that a wrong setting is named there; the trials carry it."""
-    from robench.ppo.config import PPOConfig
+    from robench.ppo.config import PPOConfig, unknown_setting_hint
 
     names = [f.name for f in dataclasses.fields(PPOConfig)]
     for key in values:
         if key not in names:
-            raise SuiteError(f"{where}: unknown setting {key!r}{did_you_mean(key, names)}")
+            raise SuiteError(f"{where}: unknown setting {key!r}{unknown_setting_hint(key, names)}")
     try:
         return PPOConfig.from_dict(values)
     except FieldError as exc:
