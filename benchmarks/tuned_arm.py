@@ -23,7 +23,9 @@ and 4 × 6 trials of the tuned suite.
 
 Usage: ``python benchmarks/tuned_arm.py tune`` (resumable: each study continues), then
 ``python benchmarks/tuned_arm.py suite`` (writes suites/tuned-hopper.yaml), then
-``benchmarks/run_study.sh suites/tuned-hopper.yaml tuned-hopper``.
+``benchmarks/run_study.sh suites/tuned-hopper.yaml tuned-hopper``; ``python
+benchmarks/tuned_arm.py verdict`` prints the reproduction page's section
+(:func:`tuned_block`, which ``benchmarks/update_reproduction.py`` renders there).
 """
 
 from __future__ import annotations
@@ -33,6 +35,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import robench  # noqa: F401  first: it pins the numeric kernels before numpy loads
+
+# isort: split
+
+import pandas as pd
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -153,10 +160,176 @@ def suite_text(tuned: dict[str, dict]) -> str:
     return head + yaml.safe_dump(suite, sort_keys=False, width=100)
 
 
+UNTUNED_STORE = ROOT / "results" / "reference" / "reduced-2"
+"""The untuned verdict's trials: the reduced study's, whose Hopper settings the arm tuned."""
+KEYS = ["claim", "test_set", "method", "role"]
+"""A comparison both verdicts share (the strongest baseline is chosen on each side's own
+held-out curves, so its name may differ)."""
+
+
+def _interval(row) -> str:
+    """``+0.25 [+0.05, +0.50]`` of a claims row (a mapping: a Series' ``.diff`` is a method)."""
+    return f"{row['diff']:+.2f} [{row['diff_lo']:+.2f}, {row['diff_hi']:+.2f}]"
+
+
+def side_by_side(tuned: pd.DataFrame, untuned: pd.DataFrame) -> tuple[list[str], list[list]]:
+    """The two claims tables row by row (:data:`KEYS`): the comparator, the normalised
+    difference with its 95% interval and the verdict after Holm, tuned beside untuned."""
+    from robench.report import method_label
+
+    header = ["claim", "test set", "method", "comparator", "tuned: difference [95% CI]",
+              "tuned: after Holm", "untuned: comparator", "untuned: difference [95% CI]",
+              "untuned: after Holm"]  # fmt: skip
+    other = untuned.set_index(KEYS) if len(untuned) else None
+    body = []
+    for row in tuned.itertuples():
+        key = (row.claim, row.test_set, row.method, row.role)
+        mine = [
+            row.claim.removesuffix(", tuned"),
+            row.test_set,
+            method_label(row.method),
+            f"{method_label(row.comparator)}, {row.role}",
+            _interval(row._asdict()),
+            row.verdict_holm,
+        ]
+        if other is not None and key in other.index:
+            u = other.loc[key]
+            mine += [method_label(u.comparator), _interval(u), u.verdict_holm]
+        else:
+            mine += ["–", "–", "no such comparison"]
+        body.append(mine)
+    return header, body
+
+
+def tuning_answer(tuned: pd.DataFrame, untuned: pd.DataFrame) -> str:
+    """The page's one sentence: does tuning change Table 2's verdict on Hopper?"""
+    a = tuned.set_index(KEYS).verdict_holm if len(tuned) else pd.Series(dtype=str)
+    b = untuned.set_index(KEYS).verdict_holm if len(untuned) else pd.Series(dtype=str)
+    shared = [k for k in a.index if k in b.index]
+    if not shared:
+        return "The tuned and untuned verdicts share no comparison: the question stays open."
+    from robench.report import method_label
+
+    moved = [
+        f"{method_label(k[2])} against the {k[3]} comparator on {k[1]}: {b[k]} untuned, "
+        f"{a[k]} tuned"
+        for k in shared
+        if a[k] != b[k]
+    ]
+    if not moved:
+        return (
+            f"No: all {len(shared)} verdicts after Holm are the same with every method tuned "
+            "as at the PPO defaults."
+        )
+    return (
+        f"In {len(moved)} of {len(shared)} verdicts after Holm, yes: "
+        + "; ".join(moved)
+        + ". The others are the same tuned as untuned."
+    )
+
+
+def tuned_values_rows() -> tuple[list[str], list[list[str]]]:
+    """Each method's tuned PPO values beside the defaults the untuned trials ran, and how
+    long its tuning study trained (Optuna's trial durations)."""
+    import optuna
+
+    from robench.ppo.config import PPOConfig
+    from robench.report import method_label
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    default = PPOConfig()
+    header = ["method", *SPACE, "best of", "tuning worker-hours"]
+    body = [["defaults (untuned)", *(f"{getattr(default, k):.3g}" for k in SPACE), "–", "–"]]
+    for method in METHODS:
+        study = optuna.load_study(study_name=study_name(method), storage=STORAGE)
+        best = best_ppo(method)
+        hours = sum(t.duration.total_seconds() for t in study.trials if t.duration) / 3600
+        body.append(
+            [
+                method_label(method),
+                *(f"{best[k]:.3g}" for k in SPACE),
+                f"trial {study.best_trial.number} of {len(study.trials)}",
+                f"{hours:.2f}",
+            ]
+        )
+    return header, body
+
+
+def shared_configurations() -> tuple[int, int]:
+    """``(shared, trials)``: at how many trial numbers every method's study tried the same
+    configuration. TPE's first ten trials are its random start-up, drawn from the one sampler
+    seed, so uninterrupted studies share all ten; a study resumed after a stop draws on from
+    a seed of its own (never repeating its earlier trials), so it shares fewer."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    tried = [
+        [t.params for t in optuna.load_study(study_name=study_name(m), storage=STORAGE).trials]
+        for m in METHODS
+    ]
+    n = min(len(t) for t in tried)
+    return sum(all(t[i] == tried[0][i] for t in tried) for i in range(n)), n
+
+
+def tuned_block() -> tuple[str, dict[str, str]]:
+    """The reproduction page's section: the tuned values, the arm's state while it runs and,
+    once all its trials have finished, its claims beside the same claims on the untuned
+    trials, and the answer. Its verdict is judged only then, as it was declared."""
+    from robench.report import build_report
+    from robench.report.formats import md_table
+    from robench.report.references import suite_references
+    from robench.study.report_block import References
+
+    facts = {"tuned_answer": "No answer yet: the tuned trials are running."}
+    planned = len(yaml.safe_load(OUT.read_text())["seeds"]) * len(METHODS) if OUT.exists() else 0
+    if not (STORE / "suite.json").exists():
+        return f"Not started: 0 of {planned} trials done.", facts
+    parts = []
+    header, body = tuned_values_rows()
+    shared, n = shared_configurations()
+    parts += [md_table(header, body), "",
+              f"The four studies tried the same configuration at {shared} of their {n} trial "
+              "numbers: TPE starts with ten random trials drawn from its one seed, so the "
+              "tuning was, in effect, one random search scored for each method on its own "
+              "held-out curve (a study resumed after a stop draws on from a seed of its own, "
+              "never repeating its earlier trials).", ""]  # fmt: skip
+    report = build_report(STORE.parent, STORE.name)
+    done = int((report.planned.status == "done").sum())
+    from robench.record import TrialRecord
+
+    finished = report.planned[report.planned.status == "done"].path
+    records = [TrialRecord.read(p) for p in finished]
+    hours = sum(r.train_seconds + r.eval_seconds for r in records) / 3600
+    if done < planned:
+        parts.append(f"In progress: {done} of {planned} tuned trials done ({hours:.1f} "
+                     "worker-hours so far). The verdict is judged when every trial has "
+                     "finished, as it was declared; no number of it is shown before.")  # fmt: skip
+        return "\n".join(parts).strip(), facts
+    refs, _ = suite_references(STORE.parent, STORE.name)
+    untuned = build_report(UNTUNED_STORE.parent, UNTUNED_STORE.name, tasks=[TASK],
+                           references=References(claims=refs.claims))  # fmt: skip
+    parts.append(
+        f"Complete: {done} of {planned} tuned trials, {hours:.1f} worker-hours. The "
+        "untuned side is the same claims on the reduced study's Hopper trials "
+        "(seeds 2 to 12, the PPO defaults), each side with Holm over its own rows."
+    )
+    header, body = side_by_side(report.claims, untuned.claims)
+    parts += ["", md_table(header, body)]
+    facts["tuned_answer"] = tuning_answer(report.claims, untuned.claims)
+    return "\n".join(parts).strip(), facts
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("step", choices=["tune", "suite"], help="tune the four, or write the suite")
+    parser.add_argument(
+        "step", choices=["tune", "suite", "verdict"],
+        help="tune the four, write the suite, or print the page's section",
+    )  # fmt: skip
     args = parser.parse_args()
+    if args.step == "verdict":
+        block, facts = tuned_block()
+        print(block + "\n\n**The answer.** " + facts["tuned_answer"])
+        return 0
     if args.step == "tune":
         STORE.mkdir(parents=True, exist_ok=True)
         for method in METHODS:

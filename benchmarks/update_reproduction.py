@@ -37,6 +37,7 @@ import pandas as pd
 from arms import UOR, num
 from eight_x import budget_answer, eight_x_block, planned_trials, verdict_changes  # noqa: F401
 from learned import learned_markdown
+from tuned_arm import tuned_block
 
 from robench.folder import DONE, TRIAL_JSON
 from robench.record import TrialRecord
@@ -494,6 +495,8 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f["claims_blind_half"] = blind_half_sentence(report)
     f["eight_x"], eight = eight_x_block(report, figures)
     f.update(eight)
+    f["tuned"], tuned = tuned_block()
+    f.update(tuned)
     f["curves"] = curves_block(report)
     f["curves_across"] = curves_across_block(report)
     f["diagnostics"] = strip_heading(diagnostics_markdown(report, level="###"))

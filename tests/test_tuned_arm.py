@@ -46,3 +46,44 @@ def test_the_tuned_suite_is_the_reduced_study_on_hopper_with_the_tuned_values(tm
         assert t.spec.task == "hopper" and t.spec.budget.amount == 1_000_000
         assert t.spec.ppo["actor_lr"] == tuned[t.spec.method]["actor_lr"]
     assert [c.name for c in suite.references.claims] == [c["name"] for c in tuned_arm.CLAIMS]
+
+
+def _claims(rows):
+    import pandas as pd
+
+    cols = ["claim", "test_set", "method", "comparator", "role", "diff", "diff_lo", "diff_hi",
+            "verdict_holm"]  # fmt: skip
+    return pd.DataFrame(rows, columns=cols)
+
+
+def test_the_verdicts_stand_side_by_side_by_role_and_the_answer_names_each_change():
+    name = "DB-UOR is best on E_1 (Table 2), tuned"
+    tuned = _claims([
+        (name, "in-range", "db-uor", "dr-u", "strongest (validation)", 0.25, 0.05, 0.5,
+         "supported"),
+        (name, "in-range", "db-uor", "dr-g", "fixed", 0.1, -0.2, 0.4, "inconclusive"),
+        (name, "out-of-range", "db-uor", "dr-u", "strongest (validation)", 0.0, -0.1, 0.1,
+         "inconclusive"),
+    ])  # fmt: skip
+    # untuned: the strongest baseline picked on its own curves is DR-G; no out-of-range row
+    untuned = _claims([
+        (name, "in-range", "db-uor", "dr-g", "strongest (validation)", -0.3, -0.6, -0.1,
+         "contradicted"),
+        (name, "in-range", "db-uor", "dr-g", "fixed", -0.3, -0.6, -0.1, "contradicted"),
+    ])  # fmt: skip
+    header, body = tuned_arm.side_by_side(tuned, untuned)
+    assert len(header) == len(body[0]) == 9
+    assert body[0][:4] == ["DB-UOR is best on E_1 (Table 2)", "in-range", "DB-UOR",
+                           "DR-U, strongest (validation)"]  # fmt: skip
+    assert body[0][4:6] == ["+0.25 [+0.05, +0.50]", "supported"]
+    assert body[0][6:] == ["DR-G", "-0.30 [-0.60, -0.10]", "contradicted"]
+    assert body[2][6:] == ["–", "–", "no such comparison"]
+    answer = tuned_arm.tuning_answer(tuned, untuned)
+    assert answer.startswith("In 2 of 2 verdicts after Holm, yes:")
+    assert "contradicted untuned, supported tuned" in answer
+    assert "contradicted untuned, inconclusive tuned" in answer
+    same = tuned_arm.tuning_answer(untuned, untuned)
+    assert same == (
+        "No: all 2 verdicts after Holm are the same with every method tuned as at the PPO defaults."
+    )
+    assert "share no comparison" in tuned_arm.tuning_answer(tuned, _claims([]))
