@@ -201,8 +201,15 @@ def side_by_side(tuned: pd.DataFrame, untuned: pd.DataFrame) -> tuple[list[str],
     return header, body
 
 
+RESOLVED = ("supported", "contradicted")
+"""The verdicts a comparison resolves; "inconclusive" and "not supported" differ only in the
+side of the point estimate (for the claim, against it), with the interval across zero."""
+
+
 def tuning_answer(tuned: pd.DataFrame, untuned: pd.DataFrame) -> str:
-    """The page's one sentence: does tuning change Table 2's verdict on Hopper?"""
+    """The page's one sentence: does tuning change Table 2's verdict on Hopper? A change
+    counts when either side resolves the comparison (supported or contradicted after Holm);
+    a move between the two unresolved verdicts is said apart, as the point estimate's."""
     a = tuned.set_index(KEYS).verdict_holm if len(tuned) else pd.Series(dtype=str)
     b = untuned.set_index(KEYS).verdict_holm if len(untuned) else pd.Series(dtype=str)
     shared = [k for k in a.index if k in b.index]
@@ -210,22 +217,37 @@ def tuning_answer(tuned: pd.DataFrame, untuned: pd.DataFrame) -> str:
         return "The tuned and untuned verdicts share no comparison: the question stays open."
     from robench.report import method_label
 
-    moved = [
-        f"{method_label(k[2])} against the {k[3]} comparator on {k[1]}: {b[k]} untuned, "
-        f"{a[k]} tuned"
-        for k in shared
-        if a[k] != b[k]
-    ]
-    if not moved:
+    def said(k) -> str:
         return (
-            f"No: all {len(shared)} verdicts after Holm are the same with every method tuned "
-            "as at the PPO defaults."
+            f"{method_label(k[2])} against the {k[3]} comparator on {k[1]} ({b[k]} untuned, "
+            f"{a[k]} tuned)"
         )
-    return (
-        f"In {len(moved)} of {len(shared)} verdicts after Holm, yes: "
-        + "; ".join(moved)
-        + ". The others are the same tuned as untuned."
-    )
+
+    changed = [k for k in shared if a[k] != b[k]]
+    resolved = [k for k in changed if a[k] in RESOLVED or b[k] in RESOLVED]
+    drifted = [k for k in changed if k not in resolved]
+    held = sum(a[k] in RESOLVED for k in shared if a[k] == b[k])
+    if resolved:
+        out = f"Yes, in {len(resolved)} of the {len(shared)} verdicts after Holm: " + "; ".join(
+            said(k) for k in resolved
+        )
+        out += "."
+    elif held:
+        out = (
+            f"No: every verdict after Holm that either side resolves ({held} of the "
+            f"{len(shared)}) is the same on the other."
+        )
+    else:
+        out = (
+            f"No. Neither side resolves any of the {len(shared)} comparisons after Holm: no "
+            "claim is supported or contradicted, tuned or untuned."
+        )
+    if drifted:
+        out += (
+            f" In {len(drifted)} only the point estimate changes side, with the interval "
+            "across zero on both: " + "; ".join(said(k) for k in drifted) + "."
+        )
+    return out
 
 
 def tuned_values_rows() -> tuple[list[str], list[list[str]]]:

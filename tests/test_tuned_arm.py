@@ -79,11 +79,27 @@ def test_the_verdicts_stand_side_by_side_by_role_and_the_answer_names_each_chang
     assert body[0][6:] == ["DR-G", "-0.30 [-0.60, -0.10]", "contradicted"]
     assert body[2][6:] == ["–", "–", "no such comparison"]
     answer = tuned_arm.tuning_answer(tuned, untuned)
-    assert answer.startswith("In 2 of 2 verdicts after Holm, yes:")
-    assert "contradicted untuned, supported tuned" in answer
-    assert "contradicted untuned, inconclusive tuned" in answer
+    # supported against contradicted: resolved; inconclusive against contradicted: resolved
+    # on one side; both count as a change
+    assert answer.startswith("Yes, in 2 of the 2 verdicts after Holm:")
+    assert "(contradicted untuned, supported tuned)" in answer
+    assert "(contradicted untuned, inconclusive tuned)" in answer
     same = tuned_arm.tuning_answer(untuned, untuned)
     assert same == (
-        "No: all 2 verdicts after Holm are the same with every method tuned as at the PPO defaults."
+        "No: every verdict after Holm that either side resolves (2 of the 2) is the same on "
+        "the other."
+    )
+    # a move between the two unresolved verdicts is the point estimate's, said apart
+    drift = untuned.assign(verdict_holm=["not supported", "inconclusive"])
+    flat = untuned.assign(verdict_holm=["inconclusive", "inconclusive"])
+    answer = tuned_arm.tuning_answer(flat, drift)
+    assert answer.startswith(
+        "No. Neither side resolves any of the 2 comparisons after Holm: no claim is supported "
+        "or contradicted, tuned or untuned. In 1"
+    )
+    assert answer.endswith(
+        "In 1 only the point estimate changes side, with the interval across zero on both: "
+        "DB-UOR against the strongest (validation) comparator on in-range (not supported "
+        "untuned, inconclusive tuned)."
     )
     assert "share no comparison" in tuned_arm.tuning_answer(tuned, _claims([]))
