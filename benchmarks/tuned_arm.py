@@ -279,9 +279,9 @@ def tuned_values_rows() -> tuple[list[str], list[list[str]]]:
 
 def shared_configurations() -> tuple[int, int]:
     """``(shared, trials)``: at how many trial numbers every method's study tried the same
-    configuration. TPE's first ten trials are its random start-up, drawn from the one sampler
-    seed, so uninterrupted studies share all ten; a study resumed after a stop draws on from
-    a seed of its own (never repeating its earlier trials), so it shares fewer."""
+    configuration. robench's TPE draws its first five trials at random and every later
+    candidate from a seed of the sampler's seed and the trial's number, the same in every
+    study; only each study's own history (values, pruning) makes its choices part."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -311,10 +311,9 @@ def tuned_block() -> tuple[str, dict[str, str]]:
     shared, n = shared_configurations()
     parts += [md_table(header, body), "",
               f"The four studies tried the same configuration at {shared} of their {n} trial "
-              "numbers: TPE starts with ten random trials drawn from its one seed, so the "
-              "tuning was, in effect, one random search scored for each method on its own "
-              "held-out curve (a study resumed after a stop draws on from a seed of its own, "
-              "never repeating its earlier trials).", ""]  # fmt: skip
+              "numbers: TPE draws its first five trials at random and its later candidates "
+              "from the same per-trial seeds in every study, so with ten trials the studies "
+              "part only where their own values steer them apart.", ""]  # fmt: skip
     report = build_report(STORE.parent, STORE.name)
     done = int((report.planned.status == "done").sum())
     from robench.record import TrialRecord
