@@ -432,8 +432,8 @@ ant_v0 = MujocoTask(
         ),
     ),
 )
-# Version 1 observes what the paper's Ant (Roboschool's) and Gymnasium v4's default Ant
-# observed: positions and velocities, 27 numbers, without v5's 78 contact-force numbers; and,
+# Version 1 observes what Gymnasium v4's default Ant observed: positions and velocities, 27
+# numbers, without v5's 78 contact-force numbers (the paper's Roboschool Ant has none either); and,
 # as v4 without contact forces, its reward has no contact cost. With them, PPO learns little at
 # 10^6 env steps on either side (robench 338, SB3 371); without them Ant walks (docs/learning.md).
 # Nothing it computes reads cfrc_ext any more, so it steps on the batched physics.
