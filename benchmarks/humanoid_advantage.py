@@ -103,15 +103,11 @@ def report(curves: dict[str, pd.DataFrame]) -> str:
         )
     if complete:
         choice = decide(b, m)
-        firm = (
-            ""
-            if len(b) < 2
-            else (
-                " Six seeds a side separate them (Welch p < 0.05)."
-                if stats.ttest_ind(m, b, equal_var=False).pvalue < 0.05
-                else " Six seeds a side do not separate them beyond noise (Welch p ≥ 0.05): the "
-                "rule picks the higher mean, as declared, and the difference is within noise."
-            )
+        firm = (  # complete: six seeds a side, so the test above ran
+            " Six seeds a side separate them (Welch p < 0.05)."
+            if t.pvalue < 0.05
+            else " Six seeds a side do not separate them beyond noise (Welch p ≥ 0.05): the "
+            "rule picks the higher mean, as declared, and the difference is within noise."
         )
         lines.append(f"decision (declared rule): {choice}.{firm}")
     else:

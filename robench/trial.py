@@ -46,18 +46,15 @@ __all__ = [
 # The metrics every trial.json summarises (the paper's tables), from eval.csv.
 SUMMARY_KS = (0, 1, 21)
 
-VALIDATION_KEYS = ("validation_env_steps", "validation_returns")
-"""What a curve row carries when its iteration measured a held-out point: its env steps and
-the point's returns, so that a tracker shows the held-out curve as training goes. Which
-metrics it draws of them is the tracker's (the metric registry's curve metrics), not the
-core's."""
-
 
 def _with_validation(curve, callback: Callable[[dict[str, Any]], None] | None):
     """A training callback and an observer for :func:`robench.ppo.trainer.train`: each
     iteration's row is held until the observer has run (right after it, in the same
-    iteration), then passed on, with the held-out point's returns when one was measured
-    (:data:`VALIDATION_KEYS`). The curve itself, the training and its numbers are untouched."""
+    iteration), then passed on. When the iteration measured a held-out point, the row also
+    carries ``validation_env_steps`` and ``validation_returns`` (the point's returns), so that
+    a tracker shows the held-out curve as training goes; which metrics it draws of them is the
+    tracker's (the metric registry's curve metrics), not the core's. The curve itself, the
+    training and its numbers are untouched."""
     pending: list[dict[str, Any]] = []
 
     def hold(row: dict[str, Any]) -> None:

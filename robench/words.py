@@ -1,10 +1,10 @@
 """Numbers in words, for every message robench prints: ``plural(1, "trial")`` is "1 trial",
-``ordinal(2)`` is "2nd", ``perfect_power(2)`` is "a perfect square" (never "trial(s)" or
-"2-th")."""
+``ordinal(2)`` is "2nd", ``perfect_power(2)`` is "a perfect square", ``compact(200_000)`` is
+"200k" (never "trial(s)" or "2-th")."""
 
 from __future__ import annotations
 
-__all__ = ["ordinal", "perfect_power", "plural"]
+__all__ = ["compact", "ordinal", "perfect_power", "plural"]
 
 
 def plural(n: int | float, word: str, many: str | None = None) -> str:
@@ -29,3 +29,12 @@ def perfect_power(d: int) -> str:
     return {1: "a whole number", 2: "a perfect square", 3: "a perfect cube"}.get(
         d, f"a perfect {ordinal(d)} power"
     )
+
+
+def compact(n: int) -> str:
+    """``10M``, ``200k``, ``25.6M``, ``999``: a count of env steps in three figures, as the
+    iteration table and ``robench check`` write a budget."""
+    for size, suffix in ((1_000_000, "M"), (1_000, "k")):
+        if n >= size:
+            return f"{n / size:,.3g}{suffix}"
+    return f"{n:,}"

@@ -4,8 +4,9 @@ declares: the note nearest the suite's budget, by the rule of :func:`learning_li
 from typer.testing import CliRunner
 
 from robench.cli import app
-from robench.study.check import _steps, learning_lines
+from robench.study.check import learning_lines
 from robench.study.suite import build_suite
+from robench.words import compact
 
 
 def _suite(tasks, env_steps):
@@ -21,7 +22,7 @@ def _suite(tasks, env_steps):
 
 
 def test_steps_are_written_as_the_iteration_table_writes_them():
-    assert [_steps(n) for n in (950, 12_000, 200_000, 10**7, 25_600_000)] == [
+    assert [compact(n) for n in (950, 12_000, 200_000, 10**7, 25_600_000)] == [
         "950",
         "12k",
         "200k",

@@ -25,6 +25,18 @@ def test_each_metric_by_hand():
     )
 
 
+def test_evaluate_names_its_metrics_as_the_registry_does():
+    from robench.study.scoring import score_summary
+
+    r = np.arange(100.0)
+    summary = score_summary(r, ks=(0, 1), cvar=0.05)
+    assert set(summary) == {"E0", "E1", "worst10", "cvar5", "min"}
+    for name in ("E0", "E1", "worst10", "cvar5"):
+        assert summary[name] == registry.metric(name)(r), name
+    assert summary["cvar5"] == pytest.approx(2.0) and summary["min"] == 0.0
+    assert "cvar2.5" in score_summary(r, cvar=0.025)
+
+
 def test_a_family_name_resolves_and_an_unknown_one_is_named():
     e = registry.metric("E2.5")
     assert (e.label, e.k, e.train_k) == ("E_2.5", 2.5, 2.5)

@@ -156,8 +156,8 @@ def evaluate_command(
     if figure is not None:
         _figure(results[0], figure)
     if video is not None and "error" not in results[0]:
-        _video(results[0], trials, others, task, video, video_at, algo, vecnormalize)
-    _print(results, options, fmt)
+        _video(results[0], trials, others, video, video_at, algo, vecnormalize)
+    _print(results, fmt)
     if any("error" in r for r in results):
         raise typer.Exit(1)
 
@@ -276,7 +276,7 @@ def rows(results: list[dict]) -> tuple[list[dict], list[dict]]:
     return scores, worst
 
 
-def _print(results: list[dict], options, fmt: str) -> None:
+def _print(results: list[dict], fmt: str) -> None:
     import json
 
     import pandas as pd
@@ -335,12 +335,12 @@ def _figure(result: dict, path: Path) -> None:
     err_console.print(f"wrote {written}", highlight=False)
 
 
-def _video(result: dict, trials, others, task_name, path: Path, at: str, algo, vecnormalize):
+def _video(result: dict, trials, others, path: Path, at: str, algo, vecnormalize):
     from robench.api import make_task
     from robench.study.agents import AgentError, load_agent
     from robench.study.video import VideoError, record_episode
 
-    task = make_task(result["task"].rsplit("-v", 1)[0])
+    task = make_task(result["task"])
     if at == "worst":
         worst = result["worst"].get("search") or result["worst"]["mesh"]
         params = worst["params"]

@@ -175,7 +175,7 @@ def _trimmed(number: str) -> str:
     return number.rstrip("0").rstrip(".") if "." in number else number
 
 
-def _clock(seconds: float) -> str:
+def format_clock(seconds: float) -> str:
     """``1:17`` (minutes) under an hour, ``5:31:00`` beyond."""
     seconds = max(0, round(seconds))
     h, rest = divmod(seconds, 3600)
@@ -228,7 +228,7 @@ class LogProgress:
         text += f"{_amount(amount)} {unit}"
         if now > t0 and used > used0:
             rate = (used - used0) / (now - t0)
-            text += f"  {rate:,.0f}/s  ETA {_clock((amount - used) / rate)}"
+            text += f"  {rate:,.0f}/s  ETA {format_clock((amount - used) / rate)}"
         return text
 
     def trial_progress(self, trial_id: str, row: dict[str, Any]) -> None:
@@ -242,7 +242,7 @@ class LogProgress:
             running = len(self.rows)
             self._print(
                 f"trials: {self.done} done, {running} running, of {self.total} "
-                f"({_clock(now - self.started)} so far)"
+                f"({format_clock(now - self.started)} so far)"
             )
 
     def finished(self, trial_id: str, status: str) -> None:
@@ -253,7 +253,8 @@ class LogProgress:
         label = self.labels.get(trial_id, trial_id)
         if status == "done":
             self._print(
-                f"done    {label} ({trial_id}) in {_clock(now - t0)}  [{self.done}/{self.total}]"
+                f"done    {label} ({trial_id}) in {format_clock(now - t0)}  "
+                f"[{self.done}/{self.total}]"
             )
         else:
             self.failed += 1

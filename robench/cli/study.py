@@ -19,7 +19,7 @@ from robench.cli.app import (
     fail,
     load_suite_at,
 )
-from robench.words import plural
+from robench.words import compact, plural
 
 
 class ExecutorName(str, Enum):
@@ -36,7 +36,7 @@ def _joined(only: list[str] | None) -> str | None:
 def _budget_text(budget) -> str:
     """``12k env steps``, ``500 iterations``: a budget in a table cell that stays short."""
     unit = "steps" if budget.unit == "env_steps" else budget.unit
-    return f"{_compact(budget.amount)} {unit}"
+    return f"{compact(budget.amount)} {unit}"
 
 
 LIST_TRIALS_UP_TO = 50
@@ -276,13 +276,6 @@ def _curve_lines(suite) -> list[str]:
     ]
 
 
-def _compact(n: int) -> str:
-    for factor, suffix in ((1_000_000, "M"), (1_000, "k")):
-        if n >= factor:
-            return f"{n / factor:.3g}{suffix}"
-    return str(n)
-
-
 def _budget_cell(budget: str, takes: str) -> str:
     """``8M`` when a trial takes its budget, else ``12k (16k)`` or ``1k it (5M)``."""
     return budget if budget == takes else f"{budget} ({takes})"
@@ -309,11 +302,11 @@ def _print_iterations(rows) -> None:
                 r.task,
                 " ".join([r.method, ",".join(f"{k:g}" for k in r.ks)]).strip(),
                 f"{r.episodes_per_iteration:,}",
-                _compact(r.env_steps_per_iteration),
+                compact(r.env_steps_per_iteration),
                 ("≥" if r.at_least else "") + f"{r.iterations:,}",
                 f"{r.gradient_steps_per_iteration:,}",
-                _budget_cell(f"{_compact(int(amount.replace(',', '')))}{unit}",
-                             _compact(r.trial_env_steps)),
+                _budget_cell(f"{compact(int(amount.replace(',', '')))}{unit}",
+                             compact(r.trial_env_steps)),
             ]
         )  # fmt: skip
     print_fitted(

@@ -79,6 +79,8 @@ def train_command(
         trial = resolve(spec)
     except FieldError as exc:  # a value of a knob: name the --set that gave it
         name = exc.field.split(".")[0]
+        if name == "k" and k is not None:  # from --k, not --set
+            fail(f"--k: {exc.problem}")
         scope = "ppo" if name in ppo else "method" if name in method_config else None
         fail(f"--set {scope}.{exc.field}: {exc.problem}" if scope else str(exc))
     except ValueError as exc:
@@ -114,7 +116,6 @@ def export_command(
     The zip needs stable_baselines3 and torch to load, not robench: the normaliser's code
     travels in it. Like any SB3 zip with pickled code, it loads under the Python minor
     version that wrote it (another one needs SB3's custom_objects)."""
-    from robench.cli.app import check_folder
     from robench.export import to_sb3
     from robench.ppo.policy import Policy
 
@@ -122,7 +123,7 @@ def export_command(
         fail(f"{policy}: no such file")
     if sb3.is_dir():
         fail(f"--sb3 {sb3}: a folder, not a file; name the zip, e.g. {sb3 / 'policy.zip'}")
-    check_folder("--sb3", sb3, sb3.parent if str(sb3.parent) else Path("."))
+    check_folder("--sb3", sb3, sb3.parent)
     try:
         loaded = Policy.load(policy)
     except (ValueError, OSError, KeyError) as exc:

@@ -122,11 +122,14 @@ def tune_command(
             "write), postgresql://…, mysql://… or journal:///path/to/file.log"
         )
     seconds, _ = estimate_seconds(spec, trials, workers)
+    # --budget is in env steps whatever the suite's own unit (iterations, episodes)
+    base = spec.base().budget
+    amount, unit = (budget, "env_steps") if budget else (base.amount, base.unit)
     from robench.study.estimate import format_duration
 
     console.print(
         f"tuning {method} on {task}: {plural(trials, 'trial')} × {plural(seeds, 'seed')} of "
-        f"{(budget or spec.base().budget.amount):,} {spec.base().budget.unit.replace('_', ' ')}"
+        f"{amount:,} {unit.replace('_', ' ')}"
         f"; at most ≈ {format_duration(seconds)} on {plural(workers, 'worker')} here "
         "(pruned trials end sooner; the calibration robench check uses)",
         highlight=False,
@@ -240,16 +243,11 @@ class TuneProgress:
         else:
             word = "complete" if value is not None else state.name.lower()
         best = "–" if self.best is None else f"{self.best[0]:.4g} (trial {self.best[1]})"
-        clock = _clock(time.perf_counter() - self.t0)
+        from robench.cli.progress import format_clock
+
+        clock = format_clock(time.perf_counter() - self.t0)
         self.rows.append((str(trial.number), shown, word, best, clock))
         if self.live is not None:
             self.live.update(self._table())
         else:  # a pipe or a log: one plain line each
             print(f"trial {trial.number}  value {shown}  {word}  best {best}  {clock}", flush=True)
-
-
-def _clock(seconds: float) -> str:
-    seconds = max(0, round(seconds))
-    h, rest = divmod(seconds, 3600)
-    m, s = divmod(rest, 60)
-    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"

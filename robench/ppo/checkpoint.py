@@ -25,8 +25,6 @@ import numpy as np
 __all__ = ["FORMAT", "CheckpointError", "dumps", "loads"]
 
 FORMAT = "robench-checkpoint-1"
-ARRAYS = ("flat", "adam_m", "adam_v", "obs_mean", "obs_var")
-"""The arrays of a checkpoint under Adam (another optimiser names its own state)."""
 
 
 class CheckpointError(ValueError):

@@ -26,7 +26,6 @@ from robench.study.report_block import BASELINE, RANDOM, References
 def add_aggregates(
     report: Report,
     root: str | Path,
-    specs: dict[str, tuple[float | None, float]],
     references: References | None,
     seed: int,
     reps: int,
@@ -85,7 +84,6 @@ def add_aggregates(
     agg, refs_frame, normalized, left_out = _aggregates(
         report.table,
         report.scores,
-        specs,
         refs,
         random_returns,
         report.tasks,
@@ -106,14 +104,9 @@ def add_aggregates(
         report.claims = claims
 
 
-def _metric_of(returns: np.ndarray, metric: str, specs) -> float:
-    return metric_value(returns, metric)
-
-
 def _aggregates(
     table: pd.DataFrame,
     scores: pd.DataFrame,
-    specs: dict[str, tuple[float | None, float]],
     refs: References,
     random_returns: dict[tuple[str, str], np.ndarray],
     tasks: list[str],
@@ -146,7 +139,7 @@ def _aggregates(
             for key, ref in pair.items():
                 if ref == RANDOM:
                     returns = random_returns.get((task, test_set))
-                    values[key] = None if returns is None else _metric_of(returns, metric, specs)
+                    values[key] = None if returns is None else metric_value(returns, metric)
                 elif isinstance(ref, str):
                     values[key] = mean_of.get((ref, task))
                 else:

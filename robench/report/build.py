@@ -61,7 +61,6 @@ def build_report(
             raise ReportError(
                 f"task {unknown[0]!r} is not in this suite"
                 f"{did_you_mean(unknown[0], sorted(set(planned['task'])))}",
-                code=2,
             )
         planned = planned[planned["task"].isin(tasks)]
         scores = scores[scores["task"].isin(tasks)] if len(scores) else scores
@@ -71,7 +70,6 @@ def build_report(
             raise ReportError(
                 f"no finished trial was evaluated on test set {test_set!r}"
                 f"{did_you_mean(test_set, test_sets)}",
-                code=2,
             )
         test_sets = [test_set]
         scores = scores[scores["test_set"] == test_set]
@@ -116,5 +114,5 @@ def build_report(
     report.notes += entropy_warnings(report.diagnostics)
     report.provenance = trial_provenance(planned)
     if aggregate:
-        add_aggregates(report, root, specs, references, seed, n_resamples, build=build_report)
+        add_aggregates(report, root, references, seed, n_resamples, build=build_report)
     return report

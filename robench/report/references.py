@@ -184,7 +184,7 @@ def suite_references(root: str | Path, suite: str) -> tuple[References, list[str
     try:
         return parse_report_block(data.get("report")), notes
     except ReportError as exc:
-        raise ReportError(f"{path}: {exc}", code=2) from None
+        raise ReportError(f"{path}: {exc}") from None
 
 
 def reference_text(value: RefValue) -> str:
@@ -222,7 +222,6 @@ def check_references(refs: References, tasks: list[str], method_names: list[str]
         if task not in tasks:
             raise ReportError(
                 f"references: task {task!r} is not in this report{did_you_mean(task, tasks)}",
-                code=2,
             )
     named = [(key, value, "") for key, value in (("low", refs.low), ("high", refs.high))]
     named += [(k, v, f" of {t}") for t, pair in refs.tasks.items() for k, v in pair.items()]
@@ -232,7 +231,6 @@ def check_references(refs: References, tasks: list[str], method_names: list[str]
                 f"references: the {key} reference{where} is {value!r}, which is neither "
                 f"'random' nor a method of this report"
                 f"{did_you_mean(value, [RANDOM, *method_names])}",
-                code=2,
             )
     for task in tasks:
         check_reference_pair(refs.for_task(task), f"references of {task}")

@@ -20,7 +20,6 @@ from robench.task import IN_RANGE, OUT_OF_RANGE
 from robench.words import plural
 
 __all__ = [
-    "METRIC_TITLES",
     "TEST_SET_TITLES",
     "aggregate_explanation",
     "aggregate_markdown",
@@ -30,8 +29,6 @@ __all__ = [
     "render_rich",
 ]
 
-METRIC_TITLES = {name: entry.title for name, entry in registry.METRICS.items()}
-"""Each registered metric's table title (:mod:`robench.stats.registry`)."""
 TEST_SET_TITLES = {
     IN_RANGE: "test set in-range: drawn from D, the paper's test set",
     OUT_OF_RANGE: "test set out-of-range: each parameter uniform on two bands just outside "

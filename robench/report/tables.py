@@ -256,15 +256,12 @@ def trial_scores(
             raise ReportError(
                 f"{root} holds {len(suites)} suites ({', '.join(suites)}); report one at a "
                 "time with --suite NAME (trials of different suites are never pooled)",
-                code=2,
             )
         if not suites:
             raise ReportError(f"{root}: the store holds no trials (run a suite first)")
         suite = suites[0]
     elif not (root / suite).is_dir():
-        raise ReportError(
-            f"{root}: no suite {suite!r} here{did_you_mean(suite, suites_in(root))}", code=2
-        )
+        raise ReportError(f"{root}: no suite {suite!r} here{did_you_mean(suite, suites_in(root))}")
     trials = load_trials(root, suite)
     planned, notes = _planned(root, suite, trials)
     if planned.empty:

@@ -27,7 +27,7 @@ def worst_case_figure(result: dict, out: str | Path) -> Path:
     mesh = result.get("worst", {}).get("mesh")
     if not mesh or "candidates" not in mesh:
         raise ValueError("the result has no mesh (evaluate with --mesh N)")
-    space = make_task(result["task"].rsplit("-v", 1)[0]).space
+    space = make_task(result["task"]).space
     if space.dim != 2:
         raise ValueError(f"a figure over the box needs a two-parameter task, not {space.dim}")
     p0, p1 = space.params

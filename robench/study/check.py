@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from robench.words import compact
+
 __all__ = [
     "MIN_UPDATES",
     "IterationRow",
@@ -179,14 +181,6 @@ def test_set_rows(suite) -> list[TestSetRow]:
 test_set_rows.__test__ = False  # type: ignore[attr-defined]
 
 
-def _steps(n: int) -> str:
-    """``10M``, ``200k``, ``25.6M``: a budget as the iteration table writes it."""
-    for size, suffix in ((1_000_000, "M"), (1_000, "k")):
-        if n >= size:
-            return f"{n / size:,.3g}{suffix}"
-    return f"{n:,}"
-
-
 def learning_lines(suite) -> list[str]:
     """What each task of ``suite`` is known to learn at its budget: the task's
     :meth:`~robench.task.Task.learning_notes` nearest the suite's largest budget on it (the
@@ -209,13 +203,13 @@ def learning_lines(suite) -> list[str]:
         budget = budgets[name]
         notes = sorted(task.learning_notes(), key=lambda n: n.env_steps)
         if not notes:
-            lines.append(f"  {name} at {_steps(budget)}: no learning check committed")
+            lines.append(f"  {name} at {compact(budget)}: no learning check committed")
             continue
         below = [n for n in notes if n.env_steps <= budget]
         note = below[-1] if below else notes[0]
-        at = "at this budget" if note.env_steps == budget else f"at {_steps(note.env_steps)}"
+        at = "at this budget" if note.env_steps == budget else f"at {compact(note.env_steps)}"
         if note.env_steps > budget:
             at = f"only measured {at}"
-        line = f"  {name} at {_steps(budget)}: {at}, {note.score}; {note.means}"
+        line = f"  {name} at {compact(budget)}: {at}, {note.score}; {note.means}"
         lines.append(f"{line} ({note.source})")
     return lines

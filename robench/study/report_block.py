@@ -46,13 +46,11 @@ RefValue = str | float
 
 class ReportError(ValueError):
     """A report that cannot be made: a store with nothing to report, or report settings (a
-    ``report:`` block, ``--ref``) that are malformed; the message explains. ``code`` is the
-    exit code the CLI gives it: 2, as for every refusal of the CLI (a store with nothing to
-    report, which suite, a malformed setting)."""
+    ``report:`` block, ``--ref``) that are malformed; the message explains."""
 
-    def __init__(self, message: str, code: int = 2) -> None:
-        super().__init__(message)
-        self.code = code
+    code = 2
+    """The exit code the CLI gives it, as for every refusal of the CLI (a store with nothing
+    to report, which suite, a malformed setting)."""
 
 
 KINDS = ("better", "not worse", "k effect", "budget effect")
@@ -275,7 +273,7 @@ def parse_claims(data: Any, where: str = "report.claims") -> tuple[Claim, ...]:
     if data is None:
         return ()
     if not isinstance(data, list):
-        raise ReportError(f"{where}: must be a list of claims, got {short(data)}", code=2)
+        raise ReportError(f"{where}: must be a list of claims, got {short(data)}")
     out = []
     for i, entry in enumerate(data):
         w = f"{where}[{i}]"
@@ -285,41 +283,41 @@ def parse_claims(data: Any, where: str = "report.claims") -> tuple[Claim, ...]:
             required = ("name", "metric", "methods", "against")
         missing = [k for k in required if k not in entry]
         if missing:
-            raise ReportError(f"{w}: give {', '.join(missing)}", code=2)
+            raise ReportError(f"{w}: give {', '.join(missing)}")
         values = dict(entry)
         for key in ("methods", "against", "test_sets"):
             v = values.get(key, [])
             v = [v] if isinstance(v, str) else v
             if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
-                raise ReportError(f"{w}.{key}: must be a list of names, got {short(v)}", code=2)
+                raise ReportError(f"{w}.{key}: must be a list of names, got {short(v)}")
             values[key] = tuple(v)
         for key in ("name", "metric", "quote", "source", "comparator", "task", "fixed",
                     "early_suite"):  # fmt: skip
             v = values.get(key)
             if v is not None and not isinstance(v, str):
-                raise ReportError(f"{w}.{key}: must be text, got {short(v)}", code=2)
+                raise ReportError(f"{w}.{key}: must be text, got {short(v)}")
         ks = values.get("ks", [])
         if not isinstance(ks, list) or not all(_is_number(k) and k >= 0 for k in ks):
-            raise ReportError(f"{w}.ks: must be a list of numbers >= 0, got {short(ks)}", code=2)
+            raise ReportError(f"{w}.ks: must be a list of numbers >= 0, got {short(ks)}")
         values["ks"] = tuple(float(k) for k in ks)
         groups = values.get("groups", 10)
         if not _is_number(groups) or groups != int(groups):
-            raise ReportError(f"{w}.groups: must be a whole number, got {short(groups)}", code=2)
+            raise ReportError(f"{w}.groups: must be a whole number, got {short(groups)}")
         values["groups"] = int(groups)
         margin = values.get("margin", 0.0)
         if not _is_number(margin):
-            raise ReportError(f"{w}.margin: must be a number, got {short(margin)}", code=2)
+            raise ReportError(f"{w}.margin: must be a number, got {short(margin)}")
         values["margin"] = float(margin)
         early = values.get("early")
         if early is not None and not _is_number(early):
-            raise ReportError(f"{w}.early: must be a number, got {short(early)}", code=2)
+            raise ReportError(f"{w}.early: must be a number, got {short(early)}")
         values["early"] = None if early is None else float(early)
         values["metric"] = values.get("metric") or ""
         values["per_task"] = values.get("per_task") or ""
         try:
             out.append(Claim(**values))
         except (TypeError, ValueError) as exc:
-            raise ReportError(f"{w}: {exc}", code=2) from None
+            raise ReportError(f"{w}: {exc}") from None
     return tuple(out)
 
 
@@ -331,7 +329,7 @@ def _reference_value(value: Any, where: str) -> RefValue:
     """A reference as written (YAML value or CLI text): a finite number, or a name."""
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise ReportError(
-            f"{where}: must be 'random', a method name or a number, got {short(value)}", code=2
+            f"{where}: must be 'random', a method name or a number, got {short(value)}"
         )
     if isinstance(value, str):
         text = value.strip()
@@ -341,12 +339,11 @@ def _reference_value(value: Any, where: str) -> RefValue:
             if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_.-]*", text):
                 raise ReportError(
                     f"{where}: must be 'random', a method name or a number, got {short(value)}",
-                    code=2,
                 ) from None
             return text
     value = float(value)
     if not math.isfinite(value):
-        raise ReportError(f"{where}: must be a finite number, got {value}", code=2)
+        raise ReportError(f"{where}: must be a finite number, got {value}")
     return value
 
 
@@ -358,24 +355,21 @@ def check_reference_pair(refs: dict[str, RefValue], where: str) -> None:
         raise ReportError(
             f"{where}: the low and high references are the same ({low!r}), so every normalised "
             "score would divide by zero; choose two different references",
-            code=2,
         )
     if isinstance(low, float) and isinstance(high, float) and high < low:
         raise ReportError(
-            f"{where}: the high reference ({high:g}) must be above the low one ({low:g})", code=2
+            f"{where}: the high reference ({high:g}) must be above the low one ({low:g})"
         )
 
 
 def _keys(data: Any, allowed: tuple[str, ...], where: str) -> dict:
     if not isinstance(data, dict):
         raise ReportError(
-            f"{where}: must be a mapping with keys {', '.join(allowed)}, got {short(data)}", code=2
+            f"{where}: must be a mapping with keys {', '.join(allowed)}, got {short(data)}"
         )
     for key in data:
         if key not in allowed:
-            raise ReportError(
-                f"{where}: unknown key {short(key)}{did_you_mean(str(key), allowed)}", code=2
-            )
+            raise ReportError(f"{where}: unknown key {short(key)}{did_you_mean(str(key), allowed)}")
     return data
 
 
@@ -416,7 +410,6 @@ def parse_report_block(data: Any, where: str = "report") -> References:
     if not isinstance(per_task, dict):
         raise ReportError(
             f"{where}.tasks: must map task names to {{low: …, high: …}}, got {short(per_task)}",
-            code=2,
         )
     for task, entry in per_task.items():
         w = f"{where}.tasks.{task}"
@@ -450,7 +443,6 @@ def parse_reference_options(texts: Sequence[str]) -> References:
                         if sep and key not in REFERENCE_KEYS
                         else ""
                     ),
-                    code=2,
                 )
             ref = _reference_value(value, where)
             if task:

@@ -183,14 +183,15 @@ def stored_runs(trial_dir: Path) -> list[dict[str, Any]]:
 def score_summary(returns: Sequence[float], ks: Sequence[float] = (0, 1, 21),
                   cvar: float | None = None) -> dict[str, float]:  # fmt: skip
     """E_k for each k, the worst 10% and, with ``cvar``, the CVaR at that level: the mean of
-    the worst ``cvar`` share of environments (:func:`robench.metrics.worst_fraction`)."""
+    the worst ``cvar`` share of environments (:func:`robench.metrics.worst_fraction`), named
+    as the metric registry names it (``cvar5`` at 0.05)."""
     from robench import metrics
 
     r = np.asarray(returns, dtype=np.float64)
     out = {f"E{k:g}": metrics.uor(r, k) for k in ks}
     out["worst10"] = metrics.worst_fraction(r, 0.1)
     if cvar is not None:
-        out[f"cvar{cvar:g}"] = metrics.worst_fraction(r, cvar)
+        out[f"cvar{100 * cvar:g}"] = metrics.worst_fraction(r, cvar)
     out["min"] = float(r.min())
     return out
 

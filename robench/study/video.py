@@ -107,8 +107,6 @@ def record_episode(
                 frames.append(Image.fromarray(renderer.render().copy()))
             if terminated:
                 break
-    except VideoError:
-        raise
     except Exception as exc:  # a renderer that fails mid-way: say so in one line
         raise VideoError(f"rendering failed ({type(exc).__name__}: {exc}); {INSTALL}") from None
     finally:
