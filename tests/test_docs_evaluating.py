@@ -29,6 +29,10 @@ def _shape(text: str) -> list[str]:
 def test_the_sb3_example_runs_as_the_page_shows(tmp_path):
     pytest.importorskip("stable_baselines3")
     train = next(b for b in _blocks("python") if "model.save" in b)
+    # one SB3 rollout (2,048 steps) instead of the page's 10,000: the output's shape, which is
+    # what is compared, does not depend on how well the policy learned
+    assert "model.learn(10_000)" in train
+    train = train.replace("model.learn(10_000)", "model.learn(2_048)")
     command = next(line for b in _blocks("bash") for line in b.splitlines()
                    if line.startswith("robench evaluate pendulum.zip"))  # fmt: skip
     shown = next(b for b in _blocks("text") if "pendulum.zip" in b)

@@ -124,6 +124,11 @@ def test_a_new_test_set_of_a_task_scores_the_stored_policies(store, monkeypatch)
     options = EvaluateOptions(test_sets=("heavy-end",))
     out = evaluate_trial_folder(trials[1], options)
     assert set(out["sets"]) == {"heavy-end"} and np.isfinite(out["sets"]["heavy-end"]["E1"])
+    # stored beside the trial, and drawn from the new set: every parameter in its top tenth
+    frame = pd.read_csv(trials[1] / EVALUATIONS / out["sets"]["heavy-end"]["key"] / "eval.csv")
+    assert set(frame["test_set"]) == {"heavy-end"}
+    for p in robench.make_task("inverted-pendulum").space.params:
+        assert (frame[p.name] >= p.low + 0.9 * p.width - 1e-9).all(), p.name
 
 
 def test_an_exported_policy_scores_as_the_trial(store, tmp_path):
@@ -209,10 +214,22 @@ def test_the_search_finds_no_better_than_the_test_sets_worst(store):
     for sampler in ("cmaes", "tpe"):
         found = search_worst(agent, task, 16, 1, 0, sampler=sampler, prior=prior,
                              deterministic=False, num_envs=4, fresh=3)  # fmt: skip
+        # at most the test set's worst: its rows are candidates too, marked as such
         assert found.value <= prior["return"].min()
+        assert (found.frame["source"] == "test set").sum() == len(prior)
         x = np.array([[found.params[n] for n in task.space.names]])
         assert task.space.contains(x).all()
         assert len(found.fresh) == 3 and found.candidates == 16
+        # the search's own 16 candidates, inside the box, each its mean on the same episodes
+        searched = found.frame[found.frame["source"] == "search"]
+        assert len(searched) == 16
+        assert task.space.contains(searched[list(task.space.names)].to_numpy(float)).all()
+        if sampler == "cmaes":  # CMA-ES starts from the test set's worst environment
+            start = prior.loc[prior["return"].idxmin(), list(task.space.names)]
+            assert searched.iloc[0][list(task.space.names)].tolist() == start.tolist()
+        first = {n: float(searched.iloc[0][n]) for n in task.space.names}
+        again = crn_returns(agent, task, [first], 1, 0, deterministic=False, num_envs=4)
+        assert float(again.mean()) == float(searched.iloc[0]["value"])
     mesh = mesh_worst(agent, task, 3, 1, 0, deterministic=False, fresh=2)
     assert mesh.candidates == 9 and mesh.value == mesh.frame["value"].min()
     lows = set(mesh.frame[task.space.names[0]])

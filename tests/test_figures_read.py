@@ -207,8 +207,8 @@ def test_the_weights_figure_has_a_y_label_and_room_for_its_legend(tmp_path, draw
     from tests.test_report import TRIALS, make_store
 
     report = build_report(make_store(tmp_path / "r", TRIALS), aggregate=False)
-    if not plots.plot_weight_diagnostics(report, "hopper", tmp_path / "w.png"):
-        pytest.skip("the crafted store's curves carry no weight diagnostics")
+    # the crafted store's curves carry the weight columns, so the figure must be drawn
+    assert plots.plot_weight_diagnostics(report, "hopper", tmp_path / "w.png")
     (seen,) = drawn
     axes = [ax for ax in seen["figure"].axes if ax.axison]
     assert axes[0].get_ylabel()
@@ -221,8 +221,7 @@ def test_the_heat_map_colour_bar_lies_below_the_panels(tmp_path, drawn):
     from tests.test_report import TRIALS, make_store
 
     report = build_report(make_store(tmp_path / "r", TRIALS), aggregate=False)
-    if not plots.plot_heatmaps(report, "hopper", tmp_path / "h.png"):
-        pytest.skip("the crafted store has no grid")
+    assert plots.plot_heatmaps(report, "hopper", tmp_path / "h.png")  # the store has a grid
     (seen,) = drawn
     fig = seen["figure"]
     fig.canvas.draw()

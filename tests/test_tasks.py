@@ -169,7 +169,8 @@ def test_check_env_plain_centre_and_corners(name):
 def test_gymnasium_make(name):
     task = robench.make_task(name)
     assert GYM_NAMES[name] == task.gym_name
-    assert task.gym_id == f"robench/{task.gym_name}-v{task.version}"
+    # written out, not derived from the task: Ant is at version 1 (no contact forces)
+    assert task.gym_id == f"robench/{GYM_NAMES[name]}-v{1 if name == 'ant' else 0}"
     centre = task.space.center()
     env = gym.make(task.gym_id, **centre)
     assert env.spec.max_episode_steps == task.max_episode_steps
@@ -302,4 +303,11 @@ def test_a_store_of_ant_v0_trials_runs_reports_and_evaluates(tmp_path):
     assert trial.task.make_env().observation_space.shape == (105,)
     report = runner.invoke(app, ["report", "--results", str(results)])
     assert report.exit_code == 0, report.output
-    assert "ant" in report.output.lower() and "dr-u" in report.output.lower()
+    assert "│ DR-U   │ " in report.output and "┃ Ant ┃" in report.output
+    # evaluated again on v0 (v1's 27-number observation would not fit its policy), exactly
+    scored = runner.invoke(app, ["evaluate", str(trial_dir), "--format", "json"])
+    assert scored.exit_code == 0, scored.output
+    (row,) = json.loads(scored.stdout)
+    assert row["task"] == "ant-v0"
+    own = json.loads((trial_dir / "trial.json").read_text())["test_sets"]["in-range"]
+    assert {m: row["sets"]["in-range"][m] for m in own} == own
