@@ -14,13 +14,8 @@ MAIN=$PWD
 FIXED=9eae622  # the commit that declared the study; every trial of it runs this code
 TREE=${1:-../study}
 STORE=results/reference/budget-8x
-if [ ! -d "$TREE" ]; then
-  if git show-ref --verify --quiet refs/heads/study; then
-    git worktree add "$TREE" study
-  else
-    git worktree add -b study "$TREE" "$FIXED"
-  fi
-fi
+. benchmarks/worktree.sh
+worktree "$TREE" study "$FIXED"
 cd "$TREE"
 changed=$(git diff --name-only "$FIXED" HEAD -- . ":(exclude)$STORE" | head -1)
 if [ -n "$changed" ]; then

@@ -18,13 +18,8 @@ FIXED=${FIXED:-HEAD}  # where the branch starts when it does not exist yet: the 
 TREE=${1:-../learning}
 ANT=benchmarks/results/learning-ant-v1-2026-12-22.json
 DECISION=benchmarks/results/humanoid-advantage-2026-12-22
-if [ ! -d "$TREE" ]; then
-  if git show-ref --verify --quiet refs/heads/learning; then
-    git worktree add "$TREE" learning
-  else
-    git worktree add -b learning "$TREE" "$FIXED"
-  fi
-fi
+. benchmarks/worktree.sh
+worktree "$TREE" learning "$FIXED"
 cd "$TREE"
 base=$(git merge-base HEAD main)
 changed=$(git diff --name-only "$base" HEAD -- . ":(exclude)benchmarks/results" \

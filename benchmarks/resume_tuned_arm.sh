@@ -15,13 +15,8 @@ MAIN=$PWD
 FIXED=6c503cc  # the commit the tuning started from; every trial of the arm runs this code
 TREE=${1:-../tuned}
 STORE=results/reference/tuned-hopper
-if [ ! -d "$TREE" ]; then
-  if git show-ref --verify --quiet refs/heads/tuned; then
-    git worktree add "$TREE" tuned
-  else
-    git worktree add -b tuned "$TREE" "$FIXED"
-  fi
-fi
+. benchmarks/worktree.sh
+worktree "$TREE" tuned "$FIXED"
 cd "$TREE"
 changed=$(git diff --name-only "$FIXED" HEAD -- . ":(exclude)$STORE" ":(exclude)suites/tuned-hopper.yaml" | head -1)
 if [ -n "$changed" ]; then
