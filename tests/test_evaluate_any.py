@@ -47,6 +47,14 @@ def store(tmp_path_factory):
     return root, [root / "later" / t.id for t in suite.trials]
 
 
+def _runs_of(trial: Path, test_set: str) -> list[Path]:
+    """The evaluations stored beside ``trial`` of the set ``test_set``."""
+    folder = trial / EVALUATIONS
+    runs = sorted(folder.iterdir()) if folder.is_dir() else []
+    defined = [(r, json.loads((r / "run.json").read_text())["definition"]) for r in runs]
+    return [r for r, d in defined if d.get("test_set") == test_set]
+
+
 def _invoke(*args: str):
     return CliRunner().invoke(app, ["evaluate", *args])
 
@@ -87,18 +95,15 @@ def test_a_set_declared_after_training_is_evaluated_stored_and_reported(store, t
     assert result.exit_code == 0, result.output
     rows = pd.read_csv(pd.io.common.StringIO(result.stdout))
     assert set(rows["test_set"]) == {"out-of-range"} and len(rows) == 2
-    for t in trials:
-        runs = list((t / EVALUATIONS).iterdir())
+    for t in trials:  # one stored run of the set each (whatever other tests stored there)
+        runs = _runs_of(t, "out-of-range")
         assert len(runs) == 1 and (runs[0] / "eval.csv").is_file()
-        assert json.loads((runs[0] / "run.json").read_text())["definition"]["test_set"] == (
-            "out-of-range"
-        )
     after = {p: p.read_bytes() for t in trials for p in t.iterdir() if p.is_file()}
     assert after == before  # the trial's own files are untouched
     # a rerun reads the stored results back: the same numbers, nothing new written
     again = _invoke(str(root), "--test-sets", "out-of-range", "--workers", "1", "--format", "csv")
     assert again.stdout == result.stdout
-    assert all(len(list((t / EVALUATIONS).iterdir())) == 1 for t in trials)
+    assert all(len(_runs_of(t, "out-of-range")) == 1 for t in trials)
     report = CliRunner().invoke(app, ["report", "--results", str(root), "--suite", "later"])
     assert report.exit_code == 0, report.output
     assert "out-of-range" in report.output
