@@ -452,10 +452,9 @@ ant = MujocoTask(
     learning=(
         LearningNote(
             1_000_000,
-            "1961 ± 427 (3 seeds; SB3 1997), measured with v5's contact cost still in the "
-            "reward (at most 0.04 a step)",
+            "2525 ± 1010 (3 seeds, 1552 to 3568; SB3 1584)",
             "walks, unevenly (standing alone earns about 1000)",
-            "benchmarks/results/learning-ant-no-contact-forces-2026-12-17.txt",
+            "benchmarks/results/learning-ant-v1-2026-12-22.txt",
         ),
     ),
 )

@@ -54,7 +54,7 @@ def test_a_budget_below_every_note_says_so_and_a_task_without_notes_too():
 def test_each_ant_version_has_its_own_note():
     (_, v1) = learning_lines(_suite(["ant"], 10**6))
     (_, v0) = learning_lines(_suite(["ant-v0"], 10**6))
-    assert "1961" in v1 and "338" in v0
+    assert "2525" in v1 and "338" in v0
 
 
 def test_check_prints_the_notes_at_80_columns(tmp_path):
@@ -67,6 +67,6 @@ def test_check_prints_the_notes_at_80_columns(tmp_path):
     assert result.exit_code == 0, result.output
     text = " ".join(result.output.split())
     assert "humanoid at 10M: at 1M, about 500–600" in text
-    assert "ant at 10M: at 1M, 1961 ± 427" in text
+    assert "ant at 10M: at 1M, 2525 ± 1010" in text
     assert "-w 2 -w 64" in text
     assert max(map(len, result.output.splitlines())) <= 80
