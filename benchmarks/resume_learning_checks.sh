@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Run (or resume) the paper suite's two learning decisions in the background, with the code
-# they were declared with: a worktree at its fixed commit, its own .venv from the lock, then,
-# one run at a time on one worker:
+# they were declared with: a worktree at its fixed commit, its own .venv from the lock, then:
 #   1. the learning check of Ant v1 (no contact forces), both sides, seeds 2, 4, 6 at 10^6
 #      (benchmarks/learning.py; resumable, its JSON committed every few minutes);
-#   2. Humanoid's advantage rule: suites/humanoid-advantage-{batch,minibatch}.yaml, seed by
-#      seed and arm by arm in turn, so that both arms meet the same machine load
-#      (benchmarks/run_study.sh commits each store as it grows, mid-trial checkpoints too);
+#   2. Humanoid's advantage rule: suites/humanoid-advantage-{batch,minibatch}.yaml, the two
+#      arms side by side on one worker each, seeds in order, so that both meet the same
+#      machine load (benchmarks/run_study.sh commits each store as it grows, mid-trial
+#      checkpoints too; a trial's numbers do not depend on the load, only its seconds);
 #   3. the decision file and figure (benchmarks/humanoid_advantage.py) and the Ant report.
 # Their commits go to the branch `learning`; merge it into main to land them.
 #   benchmarks/resume_learning_checks.sh [WORKTREE]      (default ../learning)
@@ -41,11 +41,11 @@ nohup setsid bash -c '
   while kill -0 $job 2>/dev/null; do sleep 300; commit "Ant v1 as it runs"; done
   wait $job || exit $?
   commit "Ant v1, both sides"
-  for seed in 2 4 6 8 10 12; do
-    for arm in batch minibatch; do
-      ONLY=seed=$seed WORKERS=1 benchmarks/run_study.sh suites/humanoid-advantage-$arm.yaml humanoid-advantage-$arm || exit $?
-    done
+  for arm in batch minibatch; do
+    WORKERS=1 benchmarks/run_study.sh suites/humanoid-advantage-$arm.yaml humanoid-advantage-$arm &
   done
+  wait -n || exit $?
+  wait -n || exit $?
   .venv/bin/python benchmarks/humanoid_advantage.py --out '"$DECISION"'
   commit "the Humanoid decision, six seeds a side"
 ' > /tmp/learning-checks.log 2>&1 < /dev/null &
