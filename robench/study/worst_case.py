@@ -110,30 +110,26 @@ def crn_returns(
     tag = _FRESH_TAG if fresh else _CRN_TAG
     resets = _seeds(seed, tag, episodes) * len(params)
     plan = [p for p in params for _ in range(episodes)]
-    if agent.policy is not None and deterministic:
+    if agent.policy is None or deterministic:  # the mean action, or another library's policy
         from robench.evaluate import evaluate
 
-        frame = evaluate(agent.policy, task, params, episodes, seed, num_envs,
+        acts = agent.runner if agent.policy is None else agent.policy
+        frame = evaluate(acts, task, params, episodes, seed, num_envs,
                          deterministic=True, reset_seeds=resets)  # fmt: skip
         return frame["return"].to_numpy(np.float64).reshape(len(params), episodes)
-    if agent.policy is not None:  # sampled actions, each episode its own noise stream
-        policy = agent.policy
-        log_std = policy.net.params["log_std"]
-        streams: dict[int, np.random.Generator] = {}
+    # a robench policy's sampled actions, each episode its own noise stream
+    policy = agent.policy
+    log_std = policy.net.params["log_std"]
+    streams: dict[int, np.random.Generator] = {}
 
-        def act(ids: np.ndarray, raw: np.ndarray) -> np.ndarray:
-            mean = policy.net.mean(policy.normalize(raw))
-            noise = []
-            for e in ids.tolist():
-                if e not in streams:
-                    streams[e] = np.random.default_rng([seed, tag, e % episodes, _NOISE_TAG])
-                noise.append(streams[e].standard_normal(mean.shape[1]))
-            return mean + np.exp(log_std) * np.stack(noise)
-    else:
-        runner = agent.runner
-
-        def act(ids: np.ndarray, raw: np.ndarray) -> np.ndarray:
-            return runner(raw)
+    def act(ids: np.ndarray, raw: np.ndarray) -> np.ndarray:
+        mean = policy.net.mean(policy.normalize(raw))
+        noise = []
+        for e in ids.tolist():
+            if e not in streams:
+                streams[e] = np.random.default_rng([seed, tag, e % episodes, _NOISE_TAG])
+            noise.append(streams[e].standard_normal(mean.shape[1]))
+        return mean + np.exp(log_std) * np.stack(noise)
 
     stepper = make_stepper(task, max(1, min(num_envs, len(plan))))
     try:
