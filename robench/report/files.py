@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from robench.report.render import AGGREGATE_TITLES, render_markdown, tidy_csv
+from robench.report.render import aggregate_title, render_markdown, tidy_csv
 from robench.report.tables import Report
 from robench.task import IN_RANGE
 
@@ -114,7 +114,7 @@ def _aggregate_figures(report: Report, out) -> list[str]:
     names = []
     for (test_set, metric), table in report.aggregate.groupby(["test_set", "metric"], sort=False):
         suffix = "" if test_set == IN_RANGE else f"-{test_set}"
-        title = f"{AGGREGATE_TITLES.get(metric, metric)}, test set {test_set}"
+        title = f"{aggregate_title(metric)}, test set {test_set}"
         normalization = info["normalisation"]
         taus, profiles = aggregate_profiles(report, test_set, metric)
         path = out / f"profile-{metric}{suffix}.png"

@@ -23,6 +23,7 @@ __all__ = [
     "TEST_SET_TITLES",
     "aggregate_explanation",
     "aggregate_markdown",
+    "aggregate_title",
     "cell_text",
     "render_latex",
     "render_markdown",
@@ -99,17 +100,6 @@ def provenance_text(report: Report) -> str | None:
             n if c == done else f"{n} in {c} of {done}" for n, c in prov["plugins"].items()
         )
     return text + "."
-
-
-def metric_name(metric: str) -> str:
-    """How a metric reads in a heading, the same for every k: ``E_0``, ``E_5``, ``E_2.5``,
-    ``worst 10%`` (the metric registry's label)."""
-    from robench.stats.registry import metric as registered
-
-    try:
-        return registered(metric).label
-    except KeyError:
-        return metric
 
 
 def _title(metric: str, uor: bool = True) -> str:
@@ -331,8 +321,10 @@ def _render_rich_aggregate(report: Report, console) -> None:
         console.print(f"[yellow]note:[/] {escape(note)}", highlight=False)
 
 
-AGGREGATE_TITLES = {name: entry.short for name, entry in registry.METRICS.items()}
-"""Each registered metric's title in the statistics across tasks."""
+def aggregate_title(metric: str) -> str:
+    """A metric's title in the statistics across tasks (the registry's ``short``: ``E_1 (UOR
+    at k = 1)``, ``E_2.5 (UOR at the closest k)``)."""
+    return registry.metric(metric).short
 
 
 def _aggregate_metrics(report: Report) -> list[str]:
@@ -341,7 +333,7 @@ def _aggregate_metrics(report: Report) -> list[str]:
 
 
 def _aggregate_title(report: Report, metric: str) -> str:
-    name = AGGREGATE_TITLES.get(metric, f"{metric_name(metric)} (UOR at the closest k)")
+    name = aggregate_title(metric)
     name = name if report.has_uor else without_uor(name)
     a = report.aggregate[report.aggregate.metric == metric]
     tasks = int(a["n_tasks"].max())
