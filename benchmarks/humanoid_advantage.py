@@ -118,6 +118,15 @@ def report(curves: dict[str, pd.DataFrame]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def mean_curve(curves: pd.DataFrame) -> pd.DataFrame:
+    """The mean over seeds at each point of the curve: ``point``, ``env_steps`` (the seeds'
+    mean: a point's env steps differ a little from seed to seed, since an iteration runs
+    whole) and ``return``."""
+    return curves.groupby("point", as_index=False).agg(
+        env_steps=("env_steps", "mean"), **{"return": ("return", "mean")}
+    )
+
+
 def figure(curves: dict[str, pd.DataFrame], path: Path) -> None:
     import matplotlib
 
@@ -130,9 +139,10 @@ def figure(curves: dict[str, pd.DataFrame], path: Path) -> None:
             continue
         for _, one in c.groupby("seed"):
             ax.plot(one["env_steps"], one["return"], color=colour, alpha=0.25, lw=0.8)
-        mean = c.groupby("env_steps")["return"].mean()
+        mean = mean_curve(c)
         n = c["seed"].nunique()
-        ax.plot(mean.index, mean.values, color=colour, lw=2.2, label=f"{arm} (mean of {n})")
+        ax.plot(mean["env_steps"], mean["return"], color=colour, lw=2.2,
+                label=f"{arm} (mean of {n})")  # fmt: skip
     ax.axvspan(0.75e6, 1.02e6, color="0.9", zorder=0, label="scored points")
     ax.set_xlabel("env steps")
     ax.set_ylabel("held-out return (20 environments from D)")

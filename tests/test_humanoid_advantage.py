@@ -40,6 +40,18 @@ def test_a_score_is_the_mean_of_the_last_three_points(tmp_path):
     assert s.to_dict() == {2: 30.0, 4: 2.0}
 
 
+def test_the_mean_curve_averages_seeds_point_by_point(tmp_path):
+    """A point's env steps differ a little between seeds (an iteration runs whole): the mean
+    curve still has one value per point, the mean of the seeds' returns and env steps."""
+    _trial(tmp_path, "batch", 2, [10.0, 20.0])
+    _trial(tmp_path, "batch", 4, [30.0, 60.0])
+    curves = ha.arm_curves("batch", tmp_path)
+    curves.loc[curves.seed == 4, "env_steps"] += 100  # seed 4 measured a little later
+    mean = ha.mean_curve(curves)
+    assert mean["return"].tolist() == [20.0, 40.0]
+    assert mean["env_steps"].tolist() == [500_050.0, 1_000_050.0]
+
+
 def test_the_higher_mean_wins_and_a_tie_keeps_batch():
     b = pd.Series([500.0, 520.0])
     assert ha.decide(b, pd.Series([530.0, 500.0])) == "minibatch"
