@@ -40,9 +40,13 @@ overrides:
   # and Walker 2d (256).
   - method: [dr-u, dr-g, epopt, mrpo]
     ppo: {actor_lr: 5.0e-4, critic_lr: 5.0e-4}
+  # Advantages standardised over the whole batch (the core's rule), chosen on held-out data
+  # against SB3's per-minibatch rule: DR-G on Humanoid at 10^6, six seeds a side, the declared
+  # held-out-curve rule (suites/humanoid-advantage-*.yaml; batch 500 +- 31, minibatch
+  # 472 +- 34, Welch p = 0.17: benchmarks/results/humanoid-advantage-2026-12-22.txt).
   - method: [dr-u, dr-g, epopt, mrpo]
     task: humanoid
-    ppo: {n_minibatches: 128}
+    ppo: {n_minibatches: 128, advantage_norm: batch}
   - method: [dr-u, dr-g, epopt, mrpo]
     task: walker2d
     ppo: {n_minibatches: 256}

@@ -469,9 +469,11 @@ humanoid = MujocoTask(
     learning=(
         LearningNote(
             1_000_000,
-            "about 500–600: 505 ± 20 (3 seeds, batch advantages; SB3 579), 560 ± 71 (minibatch)",
+            "about 500–600: 505 ± 20 (3 seeds, batch advantages; SB3 579); DR-G on D, 6 seeds, "
+            "held-out: 500 ± 31 (batch), 472 ± 34 (minibatch)",
             "a policy that stands, then falls (5 a step alive: 500 is about 100 steps)",
-            "benchmarks/results/learning-all-2026-12-16.txt",
+            "benchmarks/results/learning-all-2026-12-16.txt, "
+            "benchmarks/results/humanoid-advantage-2026-12-22.txt",
         ),
     ),
 )

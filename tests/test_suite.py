@@ -307,6 +307,10 @@ def test_paper_suite_is_360_trials_with_stable_ids():
     assert by[("db-uor", "hopper", 1.0, 2)].spec.ppo["actor_lr"] == 4e-4  # Table 5
     assert by[("db-uor", "walker2d", 21.0, 2)].spec.method_config["blocks"] == 256
     assert by[("dr-u", "humanoid", None, 12)].spec.ppo["n_minibatches"] == 128  # Table 6
+    # the advantage rule chosen on Humanoid's held-out curves, for the baselines alone
+    assert by[("mrpo", "humanoid", None, 2)].spec.ppo["advantage_norm"] == "batch"
+    assert "advantage_norm" not in by[("db-uor", "humanoid", 1.0, 2)].spec.ppo
+    assert "advantage_norm" not in by[("dr-u", "hopper", None, 2)].spec.ppo
     assert by[("epopt", "reacher", None, 4)].spec.ppo["actor_lr"] == 5e-4
     assert sorted({t.seed for t in suite.trials}) == [2, 4, 6, 8, 10, 12]
 
