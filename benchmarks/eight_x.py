@@ -22,6 +22,7 @@ from robench.report.learning_curves import plot_gap_curves
 ROOT = Path(__file__).resolve().parent.parent
 EIGHT_X_STORE = ROOT / "results" / "reference" / "budget-8x"
 EIGHT_X_SUITE = ROOT / "suites" / "budget-8x.yaml"
+EARLY_STORE = ROOT / "results" / "reference" / "reduced-2"  # the same design at 10⁶ env steps
 WORST_PROTOCOL = ("--mesh", "10", "--search", "200", "--sampler", "cmaes",
                   "--worst-episodes", "1", "--fresh", "10", "--worst-seed", "0")  # fmt: skip
 """The worst case over the box of every trial, fixed before the first was evaluated: the
@@ -37,7 +38,7 @@ def verdict_changes(late: pd.DataFrame, early: pd.DataFrame) -> tuple[int, list[
     keys = ["claim", "test_set", "method", "comparator"]
     a, b = late.copy(), early.copy()
     a.attrs, b.attrs = {}, {}
-    both = a.set_index(keys).join(b.set_index(keys), rsuffix="_early", how="inner")
+    both = a.set_index(keys).join(b.set_index(keys), suffixes=("", "_early"), how="inner")
     changed = [
         f"{method_label(m)} against {method_label(c)} on {ts} ({claim}): "
         f"{r.verdict_holm_early} → {r.verdict_holm}"
@@ -88,26 +89,73 @@ def eight_x_block(main_report, figures: Path | None) -> tuple[str, dict[str, str
         else f"on {len(cores)} core versions and {len(sets)} sets of versions and platforms"
     )
     if len(done) < planned:
-        return (
+        state = (
             f"In progress: {len(done)} of {planned} trials done ({by_task}), {on}. Its claims "
-            "are judged when every trial has finished, as they were declared; no number of it "
-            "is shown before.",
-            facts,
+            "are judged when every trial has finished, as they were declared."
         )
+        finished = finished_tasks(report)
+        if not finished:
+            return state + " No number of it is shown before a task's trials are all done.", facts
+        parts, interim = interim_block(finished, figures)
+        facts.update(interim)
+        return "\n".join([state, "", *parts]).strip(), facts
     parts = [f"Complete: {len(done)} of {planned} trials ({by_task}), {on}.", ""]
+    parts += _claims_and_gaps(report, figures, heading="#### {}")
+    facts["eight_x_answer"] = budget_answer(report.claims, main_report.claims)
+    facts["eight_x_worst"] = worst_block(report, planned)
+    return "\n".join(parts).strip(), facts
+
+
+def finished_tasks(report) -> list[str]:
+    """The report's tasks whose every planned trial has finished, in its order."""
+    p = report.planned
+    return [t for t in report.tasks if (p[p.task == t].status == "done").all()]
+
+
+INTERIM = (
+    "{tasks}'s trials are all done, so {its} answer is shown before the study's: an interim "
+    "look at {those} alone, added while the study ran, at 25 of its 72 trials (the only look "
+    "at its numbers before was a trial of this code on those 25). It changes nothing of the "
+    "design: every trial runs, and the declared claims are judged, with Holm over their whole "
+    "family, once all have finished. Here 'across tasks' means {those} alone, and Holm's "
+    "correction runs over {its} rows alone, a smaller family than the declared one."
+)
+
+
+def interim_block(finished: list[str], figures: Path | None) -> tuple[list[str], dict[str, str]]:
+    """The finished tasks' part of a running study: their claims tables, gap figures, answer
+    (against the early study on the same tasks) and worst cases, each marked as interim."""
+    report = build_report(EIGHT_X_STORE, tasks=finished)
+    names = " and ".join(task_label(t) for t in finished)
+    one = len(finished) == 1
+    parts = [f"#### Interim: {names} alone", "",
+             INTERIM.format(tasks=names, its="its" if one else "their",
+                            those="that task" if one else "those tasks"), ""]  # fmt: skip
+    parts += _claims_and_gaps(report, figures, heading="**{}**")
+    early = build_report(EARLY_STORE, tasks=finished)
+    planned = len(report.planned)
+    return parts, {
+        "eight_x_answer": f"No answer yet: the study is running. {names} alone, an interim "
+        f"look: {budget_answer(report.claims, early.claims)}",
+        "eight_x_worst": f"{names} alone, so far: {worst_block(report, planned)}",
+    }
+
+
+def _claims_and_gaps(report, figures: Path | None, heading: str) -> list[str]:
+    """A report's claims, a table per claim under its name (``heading`` formats it) and
+    sentence, and its tasks' gap figures."""
     from robench.report.claims_render import claim_tables
 
+    parts: list[str] = []
     for name, said, header, body in claim_tables(report):
-        parts += [f"#### {name}", ""] + ([f"> {said}", ""] if said else [])
+        parts += [heading.format(name), ""] + ([f"> {said}", ""] if said else [])
         parts += [md_table(header, body), ""]
     for task in report.tasks:
         name = f"budget-8x-gap-{task}.png"
         if figures is not None and plot_gap_curves(report, task, figures / name):
             parts += [f"![gap to DR-G along the held-out curve, {task_label(task)}]"
                       f"(reproduction/{name})", ""]  # fmt: skip
-    facts["eight_x_answer"] = budget_answer(report.claims, main_report.claims)
-    facts["eight_x_worst"] = worst_block(report, planned)
-    return "\n".join(parts).strip(), facts
+    return parts
 
 
 def worst_block(report, planned: int) -> str:
@@ -122,7 +170,7 @@ def worst_block(report, planned: int) -> str:
         return (f"{evaluated} of {planned} trials evaluated so far "
                 "(`python benchmarks/eight_x.py worst`); shown once every trial is.")  # fmt: skip
     header, body = worst_rows(table)
-    lines = [md_table(header, body), ""]
+    lines = []
     for task in report.tasks:
         search = table[(table.task == task) & (table.how == "search")]
         best = search.loc[search["fresh"].idxmax()]
@@ -133,7 +181,7 @@ def worst_block(report, planned: int) -> str:
             f"the least bad ({best.fresh:.0f}). The worst found, re-run, is "
             f"{ratio['min']:.2f} to {ratio['max']:.2f} times the in-range worst 10%."
         )
-    return "\n".join(lines).strip()
+    return " ".join(lines) + "\n\n" + md_table(header, body)  # the table a paragraph of its own
 
 
 def worst_command(workers: int = 1) -> list[str]:

@@ -226,7 +226,7 @@ def blind_half_sentence(report) -> str:
     keys = ["claim", "test_set", "method", "comparator", "role"]
     whole, half = table.copy(), blind.copy()
     whole.attrs, half.attrs = {}, {}  # frames of their own, which a join compares
-    both = whole.set_index(keys).join(half.set_index(keys), rsuffix="_blind", how="inner")
+    both = whole.set_index(keys).join(half.set_index(keys), suffixes=("", "_blind"), how="inner")
     same = int((both.verdict == both.verdict_blind).sum())
     same_holm = int((both.verdict_holm == both.verdict_holm_blind).sum())
     seeds = ", ".join(map(str, BLIND_HALF))

@@ -241,6 +241,25 @@ def test_the_rule_selection_is_disclosed_with_its_training_curve_check():
     assert facts["selection_agree"].startswith(("picks the same rule", "picks another rule"))
 
 
+def test_a_task_whose_trials_are_all_done_is_shown_before_the_study():
+    """The eight-times-budget study's interim look: a task counts as finished only when every
+    one of its planned trials is done (a failed or missing one keeps it back)."""
+    from types import SimpleNamespace
+
+    import eight_x
+
+    planned = pd.DataFrame({"task": ["half-cheetah"] * 2 + ["hopper"] * 2,
+                            "status": ["done", "done", "done", "running"]})  # fmt: skip
+    report = SimpleNamespace(planned=planned, tasks=["half-cheetah", "hopper"])
+    assert eight_x.finished_tasks(report) == ["half-cheetah"]
+    planned.loc[3, "status"] = "done"
+    assert eight_x.finished_tasks(report) == ["half-cheetah", "hopper"]
+    planned.loc[0, "status"] = "failed"
+    assert eight_x.finished_tasks(report) == ["hopper"]
+    text = eight_x.INTERIM.format(tasks="Hopper", its="its", those="that task")
+    assert "interim" in text and "Holm" in text and "{" not in text
+
+
 def test_the_budget_answer_names_each_verdict_that_moved():
     """The eight-times-budget study's one sentence, by hand on two crafted claims tables: the
     rows they share, and each whose verdict after Holm differs between the budgets."""
