@@ -137,7 +137,7 @@ def interim_block(finished: list[str], figures: Path | None) -> tuple[list[str],
     return parts, {
         "eight_x_answer": f"No answer yet: the study is running. {names} alone, an interim "
         f"look: {budget_answer(report.claims, early.claims)}",
-        "eight_x_worst": f"{names} alone, so far: {worst_block(report, planned)}",
+        "eight_x_worst": f"{names} alone: {worst_block(report, planned)}",
     }
 
 
