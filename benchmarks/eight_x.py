@@ -22,6 +22,7 @@ from robench.report.learning_curves import plot_gap_curves
 ROOT = Path(__file__).resolve().parent.parent
 EIGHT_X_STORE = ROOT / "results" / "reference" / "budget-8x"
 EIGHT_X_SUITE = ROOT / "suites" / "budget-8x.yaml"
+COMMITTED_FIGURES = ROOT / "docs" / "reproduction"
 EARLY_STORE = ROOT / "results" / "reference" / "reduced-2"  # the same design at 10⁶ env steps
 WORST_PROTOCOL = ("--mesh", "10", "--search", "200", "--sampler", "cmaes",
                   "--worst-episodes", "1", "--fresh", "10", "--worst-seed", "0")  # fmt: skip
@@ -137,7 +138,7 @@ def interim_block(finished: list[str], figures: Path | None) -> tuple[list[str],
     return parts, {
         "eight_x_answer": f"No answer yet: the study is running. {names} alone, an interim "
         f"look: {budget_answer(report.claims, early.claims)}",
-        "eight_x_worst": f"{names} alone: {worst_block(report, planned)}",
+        "eight_x_worst": worst_block(report, planned, scope=f"{names} "),
     }
 
 
@@ -152,22 +153,28 @@ def _claims_and_gaps(report, figures: Path | None, heading: str) -> list[str]:
         parts += [md_table(header, body), ""]
     for task in report.tasks:
         name = f"budget-8x-gap-{task}.png"
-        if figures is not None and plot_gap_curves(report, task, figures / name):
+        drawn = (
+            plot_gap_curves(report, task, figures / name)
+            if figures is not None
+            else (COMMITTED_FIGURES / name).exists()  # the page names the figure committed
+        )
+        if drawn:
             parts += [f"![gap to DR-G along the held-out curve, {task_label(task)}]"
                       f"(reproduction/{name})", ""]  # fmt: skip
     return parts
 
 
-def worst_block(report, planned: int) -> str:
+def worst_block(report, planned: int, scope: str = "") -> str:
     """The worst case over the box (:data:`WORST_PROTOCOL`) of every trial: per task and
     method, the worst found, re-run, beside the in-range worst 10%; which method's worst is
-    least bad. Shown once every trial has been evaluated."""
+    least bad. Shown once every trial has been evaluated (``scope`` names which trials,
+    e.g. ``"Hopper "``, while they are not)."""
     from robench.report.worst_cases import worst_case_table, worst_rows
 
     table = worst_case_table(report)
     evaluated = int(table["n"].sum() // 2) if not table.empty else 0  # two estimates a trial
     if table.empty or evaluated < planned:
-        return (f"{evaluated} of {planned} trials evaluated so far "
+        return (f"{evaluated} of {planned} {scope}trials evaluated so far "
                 "(`python benchmarks/eight_x.py worst`); shown once every trial is.")  # fmt: skip
     header, body = worst_rows(table)
     lines = []

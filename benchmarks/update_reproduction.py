@@ -598,12 +598,12 @@ def page_with_figures_if(figures: bool) -> str:
     if not figures:
         return render(facts())
     before = set(FIGURES.glob("*.png")) if FIGURES.exists() else set()
-    values = facts(FIGURES)
-    drawn = set(re.findall(r"\(reproduction/([^)]+\.png)\)", values["figures"]))
+    page = render(facts(FIGURES))
+    drawn = set(re.findall(r"\(reproduction/([^)]+\.png)\)", page))  # linked anywhere on it
     for path in before:
         if path.name not in drawn:
             path.unlink()
-    return render(values)
+    return page
 
 
 def replace_block(text: str, begin: str, end: str, block: str, where: str) -> str:
