@@ -75,7 +75,9 @@ def eight_x_block(main_report, figures: Path | None) -> tuple[str, dict[str, str
     planned = planned_trials(EIGHT_X_SUITE) if EIGHT_X_SUITE.exists() else 0
     if not EIGHT_X_STORE.is_dir():
         return f"Not started: 0 of {planned} trials done.", facts
-    report = build_report(EIGHT_X_STORE)
+    # the state needs no statistics (and a task whose DR-G trials have not run yet has no
+    # normalisation): the claims are computed only for a whole study or a finished task
+    report = build_report(EIGHT_X_STORE, aggregate=False)
     done = report.planned[report.planned.status == "done"]
     by_task = ", ".join(
         f"{task_label(t)} {int((done.task == t).sum())} of {int((report.planned.task == t).sum())}"
@@ -100,6 +102,7 @@ def eight_x_block(main_report, figures: Path | None) -> tuple[str, dict[str, str
         parts, interim = interim_block(finished, figures)
         facts.update(interim)
         return "\n".join([state, "", *parts]).strip(), facts
+    report = build_report(EIGHT_X_STORE)
     parts = [f"Complete: {len(done)} of {planned} trials ({by_task}), {on}.", ""]
     parts += _claims_and_gaps(report, figures, heading="#### {}")
     facts["eight_x_answer"] = budget_answer(report.claims, main_report.claims)
@@ -119,7 +122,8 @@ INTERIM = (
     "at its numbers before was a trial of this code on those 25). It changes nothing of the "
     "design: every trial runs, and the declared claims are judged, with Holm over their whole "
     "family, once all have finished. Here 'across tasks' means {those} alone, and Holm's "
-    "correction runs over {its} rows alone, a smaller family than the declared one."
+    "correction runs over {its} rows alone, a smaller family than the declared one, in this "
+    "study and in the study at 10⁶ that the answer compares it with."
 )
 
 
