@@ -419,6 +419,23 @@ def test_bad_references_exit_2_with_a_clear_line(store, args, message):
     assert not (store / "agg" / REFERENCES_FILE).exists()  # refused before measuring anything
 
 
+def test_a_task_without_a_finished_dr_g_trial_is_not_normalised_and_says_so(tmp_path):
+    """A running study whose DR-G trials of one task have not finished: the per-task tables
+    stand, the statistics across tasks are left out with a note, nothing raises."""
+    import shutil
+
+    store = make_store(tmp_path / "results")
+    manifest = json.loads((store / "agg" / "suite.json").read_text())
+    task = next(s["task"] for s in manifest["trials"].values() if s["method"] == "dr-g")
+    for tid, spec in manifest["trials"].items():
+        if spec["method"] == "dr-g" and spec["task"] == task:
+            shutil.rmtree(store / "agg" / tid, ignore_errors=True)
+    r = build_report(store, references=References(low=0.0))
+    assert r.aggregate.empty
+    assert any("no finished DR-G trial yet" in n for n in r.aggregate_notes)
+    assert task in set(r.table.task)
+
+
 def test_without_dr_g_there_is_no_aggregate_and_a_note(tmp_path):
     store = make_store(tmp_path / "results")
     manifest = json.loads((store / "agg" / "suite.json").read_text())

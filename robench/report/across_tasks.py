@@ -49,6 +49,20 @@ def add_aggregates(
         "confidence": 0.95,
     }
     report.aggregate_info = info
+    unnormalised = [
+        (task, key, value)
+        for task in report.tasks
+        for key, value in refs.for_task(task).items()
+        if isinstance(value, str) and value != RANDOM and value in report.methods
+        and not ((report.scores.task == task) & (report.scores.method == value)).any()
+    ]  # fmt: skip
+    if unnormalised:  # e.g. a running study whose DR-G trials of one task have not finished
+        task, key, value = unnormalised[0]
+        notes.append(
+            f"{task_label(task)} has no finished {method_label(value)} trial yet, whose mean is "
+            f"its {key} reference: the statistics across tasks are left out until one has."
+        )
+        return
     if BASELINE not in report.methods:
         notes.append(
             "no DR-G trials: the statistics across tasks (probability of improvement over "

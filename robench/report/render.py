@@ -282,7 +282,9 @@ def _render_rich_aggregate(report: Report, console) -> None:
     from rich.markup import escape
     from rich.table import Table
 
-    if report.aggregate.empty:
+    if report.aggregate.empty:  # why not: the notes say
+        for note in report.aggregate_notes:
+            console.print(f"[yellow]note:[/] {escape(note)}", highlight=False)
         return
     console.print()
     console.print(f"[bold]Across tasks[/] ({escape(report.test_sets[0])})")
