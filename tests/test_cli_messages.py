@@ -58,7 +58,9 @@ def test_an_only_filter_that_matches_runs_as_before(tmp_path):
     result = invoke(
         "run", str(suite), "--results", str(tmp_path / "r"), "--only", "k=1", "--dry-run"
     )
-    assert result.exit_code == 0 and result.output.count("to run") == 4
+    rows = [line for line in result.output.splitlines() if line.rstrip().endswith("to run")]
+    assert result.exit_code == 0 and len(rows) == 4, result.output
+    assert result.output.strip().endswith("0 of 4 done, 4 to run.")
 
 
 def test_a_k_filter_on_a_suite_without_k_says_so(tmp_path):

@@ -97,6 +97,41 @@ def test_run_dry_run_under_another_simulator_says_so_in_one_line(tmp_path, monke
     assert "installed" not in again.output
 
 
+def test_the_dry_run_says_what_made_the_done_trials(tmp_path, monkeypatch):
+    """Below its table the dry run says how many are done and on which core version and set of
+    numeric versions and platform, so that a study shows it ran on one (or says how many)."""
+    import json
+
+    from robench.cli import app
+
+    results = _store_copy(tmp_path)
+    monkeypatch.setenv("COLUMNS", "400")
+    args = ["run", str(ROOT / "suites" / "reduced-budget.yaml"), "--results", str(results),
+            "--dry-run"]  # fmt: skip
+    one = CliRunner().invoke(app, args)
+    assert one.exit_code == 0, one.output
+    line = one.output.strip().splitlines()[-1]
+    assert line == (
+        "10 of 10 done, 0 to run; the done ones made by core v0, under mujoco "
+        "4.0.1, numpy 2.4.6, gymnasium 1.4.0 (10 of 10 recorded no numeric "
+        "platform)."
+    )  # the store was made before robench recorded one
+    first = sorted((results / "reduced-budget").glob("*/trial.json"))[0]
+    info = json.loads(first.read_text())
+    info["provenance"]["versions"]["mujoco"] = "4.1.0"
+    first.write_text(json.dumps(info, indent=2, sort_keys=True) + "\n")
+    two = CliRunner().invoke(app, args).output.strip().splitlines()[-1]
+    assert "made by core v0, under 2 sets of versions and platforms (mujoco 4.0.1," in two, two
+    assert ": 9; mujoco 4.1.0, numpy 2.4.6, gymnasium 1.4.0: 1) (10 of 10 recorded" in two, two
+    shutil.rmtree(first.parent)
+    fewer = CliRunner().invoke(app, args).output.strip().splitlines()[-1]
+    assert fewer.startswith(
+        "9 of 10 done, 1 to run; the done ones made by core v0, under mujoco 4.0.1,"
+    ), fewer
+    empty = CliRunner().invoke(app, [*args[:3], str(tmp_path / "none"), "--dry-run"])
+    assert empty.output.strip().splitlines()[-1] == "0 of 10 done, 10 to run."
+
+
 def test_report_says_when_a_store_mixes_simulator_versions(tmp_path):
     import json
 

@@ -68,6 +68,45 @@ def _print_trials(suite, results: Path | None = None) -> None:
 
     title = f"suite {suite.name}: {len(suite.trials)} trials"
     print_fitted(console, header, body, title, box=box.SIMPLE_HEAD)
+    if results is not None:
+        ids = [t.id for t in suite.trials if t.id in done]
+        console.print(_made_by(TrialStore(results, suite.name), ids, len(suite.trials)),
+                      highlight=False)  # fmt: skip
+
+
+def _made_by(store, ids: list[str], planned: int) -> str:
+    """``40 of 72 done, 32 to run; the done ones made by core v0 under mujoco …, numeric
+    platform …``: what made the finished trials, from their records, so that a study's dry
+    run shows whether they all share one core version and one numeric platform."""
+    import pandas as pd
+
+    from robench import environment
+    from robench.record import TrialRecord
+    from robench.study.provenance import trial_provenance
+
+    text = f"{len(ids)} of {planned} done, {planned - len(ids)} to run"
+    if not ids:
+        return text + "."
+    rows = pd.DataFrame({"status": "done", "path": [store.path(t) for t in ids]})
+    prov = trial_provenance(rows)
+
+    def counted(one: str, many: str, counts: dict[str, int]) -> str:
+        if len(counts) == 1:
+            return f"{one}{next(iter(counts))}"
+        each = "; ".join(f"{name}: {n}" for name, n in counts.items())
+        return f"{len(counts)} {many} ({each})"
+
+    made = (
+        f"{text}; the done ones made by "
+        f"{counted('core ', 'core versions', prov['core_versions'])}, under "
+        f"{counted('', 'sets of versions and platforms', prov['environments'])}"
+    )
+    records = [r for r in map(TrialRecord.read_or_none, rows["path"]) if r is not None]
+    unplatformed = sum(environment.PLATFORM not in environment.coordinates(r.provenance)
+                       for r in records)  # fmt: skip
+    if unplatformed:
+        made += f" ({unplatformed} of {len(ids)} recorded no numeric platform)"
+    return made + "."
 
 
 @app.command("check")
@@ -368,7 +407,12 @@ def run_command(
         help="Run only matching trials: method=…,task=…,seed=…,k=… (repeat a field, or the "
         "option: --only task=hopper --only task=reacher is task=hopper,task=reacher).",
     ),
-    dry_run: bool = typer.Option(False, "--dry-run", help="Show what would run; write nothing."),
+    dry_run: bool = typer.Option(
+        False,
+        "--dry-run",
+        help="Show what would run, and which core version and numeric platform made the "
+        "trials already done; write nothing.",
+    ),
     replace: bool = typer.Option(
         False, "--replace", help="Make this plan the suite's when the store holds another one."
     ),
