@@ -171,3 +171,20 @@ def test_a_row_at_the_bootstraps_floor_is_drawn_again_with_20000_replicates():
     more = [dict(floor, p_for=1 / 5001)]
     _resolve(more, 5000)
     assert more[0]["reps"] == 50_000  # ten times a larger first draw
+
+
+def test_one_task_is_named_in_the_singular():
+    """A claim over one task (a finished task's interim look) reads "of 1 task", not "1 tasks",
+    in its per-task cell and in the coverage sentence."""
+    from robench.report.claims_render import claims_rows, coverage_sentence
+
+    report = frame({"uor": {"a": [2.0, 2.1, 2.2]}, "base": {"a": [1.0, 1.1, 1.2]}})
+    claim = Claim("best", "E1", ("uor",), ("base",), per_task="each")
+    table = assess_claims(report, [claim], reps=100)
+    _, body = claims_rows(SimpleNamespace(claims=table))
+    cells = " ".join(str(c) for row in body for c in row)
+    assert "holds on 1 of 1 task (needs 1)" in cells, cells
+    one = coverage_sentence({"seeds": 6, "tasks": 1, "across": 0.96, "per_task": 0.86})
+    assert "across 1 task held the truth in 96%" in one
+    two = coverage_sentence({"seeds": 6, "tasks": 2, "across": 0.9, "per_task": 0.8})
+    assert "across 2 tasks held" in two

@@ -11,6 +11,7 @@ import pandas as pd
 from robench.report.formats import md_table, print_fitted, pyplot
 from robench.report.names import method_label, task_label
 from robench.report.tables import Report
+from robench.words import plural
 
 __all__ = [
     "CLAIMS_EXPLANATION",
@@ -71,8 +72,8 @@ def _row(r) -> list[str]:
         per_task = f"point favours vs {counts}"
     if r.per_task_verdict:
         per_task = (
-            f"{r.per_task_verdict}: holds on {int(r.tasks_holding)} of {int(r.n_tasks)} tasks "
-            f"(needs {int(r.tasks_needed)}); {per_task}"
+            f"{r.per_task_verdict}: holds on {int(r.tasks_holding)} of "
+            f"{plural(int(r.n_tasks), 'task')} (needs {int(r.tasks_needed)}); {per_task}"
         )
     return [
         r.test_set,
@@ -209,11 +210,12 @@ def per_seed_rows(report: Report) -> tuple[list[str], list[list[str]]]:
 
 def coverage_sentence(coverage: dict) -> str:
     """One sentence on the intervals' simulated coverage (:func:`claims_coverage`)."""
+    tasks = plural(int(coverage["tasks"]), "task")
     return (
         f"The intervals are nominal. At {coverage['seeds']} seeds a side, simulated under no "
         f"difference from the store's own scores, the 95% interval of the IQM difference across "
-        f"{coverage['tasks']} tasks held the truth in {coverage['across']:.0%} of the "
-        f"simulations, and a per-task interval in {coverage['per_task']:.0%}."
+        f"{tasks} held the truth in {coverage['across']:.0%} of the simulations, and a per-task "
+        f"interval in {coverage['per_task']:.0%}."
     )
 
 
