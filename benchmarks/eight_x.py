@@ -66,10 +66,11 @@ def budget_answer(late: pd.DataFrame, early: pd.DataFrame) -> str:
     )
 
 
-def eight_x_block(main_report, figures: Path | None) -> tuple[str, dict[str, str]]:
+def eight_x_block(figures: Path | None) -> tuple[str, dict[str, str]]:
     """The eight-times-budget study: its state while it runs; once every trial has finished,
-    its claims, the gap to DR-G along the held-out curve per task, and the answer. Its claims
-    are judged only then, as they were declared."""
+    its claims, the gap to DR-G along the held-out curve per task, and the answer (against the
+    study at 10⁶ on the same tasks, :data:`SAME_TASKS`). Its claims are judged only then, as
+    they were declared."""
     facts = {"eight_x_answer": "No answer yet: the study is running.",
              "eight_x_worst": "Not yet: the study is running."}  # fmt: skip
     planned = planned_trials(EIGHT_X_SUITE) if EIGHT_X_SUITE.exists() else 0
@@ -105,9 +106,21 @@ def eight_x_block(main_report, figures: Path | None) -> tuple[str, dict[str, str
     report = build_report(EIGHT_X_STORE)
     parts = [f"Complete: {len(done)} of {planned} trials ({by_task}), {on}.", ""]
     parts += _claims_and_gaps(report, figures, heading="#### {}")
-    facts["eight_x_answer"] = budget_answer(report.claims, main_report.claims)
+    early = build_report(EARLY_STORE, tasks=report.tasks)
+    names = " and ".join(task_label(t) for t in report.tasks)
+    same = SAME_TASKS.format(tasks=names, all=_planned_tasks(EARLY_STORE))
+    facts["eight_x_answer"] = budget_answer(report.claims, early.claims) + " " + same
     facts["eight_x_worst"] = worst_block(report, planned)
     return "\n".join(parts).strip(), facts
+
+
+SAME_TASKS = (
+    "Like for like: the study at 10⁶ is judged here on {tasks} alone, the same tasks and "
+    "seeds, its claims computed again over them with Holm over that family; its declared "
+    "verdicts, over its {all} tasks, are the claims section's above."
+)
+"""How the answer compares the two budgets: a verdict over other tasks would mix the budget's
+effect with the tasks'."""
 
 
 def finished_tasks(report) -> list[str]:
@@ -213,6 +226,14 @@ if __name__ == "__main__":
     parser.add_argument("--workers", type=int, default=1)
     args = parser.parse_args()
     raise SystemExit(subprocess.run(worst_command(args.workers), check=False).returncode)
+
+
+def _planned_tasks(store: Path) -> int:
+    """How many tasks a store's plan (its suite.json) holds."""
+    import json
+
+    trials = json.loads((store / "suite.json").read_text())["trials"]
+    return len({t["task"] for t in trials.values()})
 
 
 def planned_trials(suite_file: Path) -> int:

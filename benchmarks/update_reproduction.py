@@ -493,7 +493,7 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f.update(summary)
     f.update(mended_block(report))
     f["claims_blind_half"] = blind_half_sentence(report)
-    f["eight_x"], eight = eight_x_block(report, figures)
+    f["eight_x"], eight = eight_x_block(figures)
     f.update(eight)
     f["tuned"], tuned = tuned_block()
     f.update(tuned)

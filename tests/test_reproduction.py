@@ -285,3 +285,54 @@ def test_the_budget_answer_names_each_verdict_that_moved():
     assert answer.startswith("In 1 of the 3 verdicts after Holm the two studies share, yes:")
     assert up.budget_answer(early, early).startswith("No: all 3 verdicts")
     assert "share no comparison" in up.budget_answer(table({("x", "db-uor"): "supported"}), early)
+
+
+def test_the_complete_study_is_judged_and_compared_on_the_same_tasks(tmp_path, monkeypatch):
+    """The eight-times-budget section once every trial has finished, on a complete study made
+    of the committed store's Half Cheetah trials alone (their plan and suite file cut to that
+    task): the state says complete, every declared claim has its table, the worst case covers
+    every trial, and the answer compares with the study at 10⁶ on the same task only."""
+    import json
+    import shutil
+
+    import eight_x
+
+    store = tmp_path / "budget-8x"
+    store.mkdir()
+    plan = json.loads((eight_x.EIGHT_X_STORE / "suite.json").read_text())
+    plan["trials"] = {k: v for k, v in plan["trials"].items() if v["task"] == "half-cheetah"}
+    (store / "suite.json").write_text(json.dumps(plan))
+    shutil.copy(eight_x.EIGHT_X_STORE / "references.json", store)
+    for tid in plan["trials"]:
+        shutil.copytree(eight_x.EIGHT_X_STORE / tid, store / tid)
+    suite = tmp_path / "budget-8x.yaml"
+    text = eight_x.EIGHT_X_SUITE.read_text()
+    assert "tasks: [half-cheetah, hopper]" in text
+    suite.write_text(text.replace("tasks: [half-cheetah, hopper]", "tasks: [half-cheetah]"))
+    monkeypatch.setattr(eight_x, "EIGHT_X_STORE", store)
+    monkeypatch.setattr(eight_x, "EIGHT_X_SUITE", suite)
+    compared, answer = [], eight_x.budget_answer
+
+    def spy(late, early):
+        compared.append(early)
+        return answer(late, early)
+
+    monkeypatch.setattr(eight_x, "budget_answer", spy)
+    block, facts = eight_x.eight_x_block(None)
+    assert block.startswith("Complete: 36 of 36 trials (HalfCheetah 36 of 36), on core v0 under ")
+    import yaml
+
+    declared = [c["name"] for c in yaml.safe_load(text)["report"]["claims"]]
+    for name in declared:
+        assert f"#### {name}\n" in block, name
+    assert "Interim" not in block
+    (early,) = compared
+    assert set(early.n_tasks) == {1}  # the study at 10⁶ on Half Cheetah alone
+    assert facts["eight_x_answer"].startswith(("In ", "No: all "))
+    assert facts["eight_x_answer"].endswith(
+        "judged here on HalfCheetah alone, the same tasks and seeds, its claims computed again "
+        "over them with Holm over that family; its declared verdicts, over its 4 tasks, are "
+        "the claims section's above."
+    )
+    assert facts["eight_x_worst"].startswith("HalfCheetah: ")
+    assert "| HalfCheetah |" in facts["eight_x_worst"]
