@@ -117,7 +117,7 @@ def eight_x_block(figures: Path | None) -> tuple[str, dict[str, str]]:
 SAME_TASKS = (
     "Like for like: the study at 10⁶ is judged here on {tasks} alone, the same tasks and "
     "seeds, its claims computed again over them with Holm over that family; its declared "
-    "verdicts, over its {all} tasks, are the claims section's above."
+    'verdicts, over its {all} tasks, are in "The paper\'s claims, tested" above.'
 )
 """How the answer compares the two budgets: a verdict over other tasks would mix the budget's
 effect with the tasks'."""

@@ -331,8 +331,8 @@ def test_the_complete_study_is_judged_and_compared_on_the_same_tasks(tmp_path, m
     assert facts["eight_x_answer"].startswith(("In ", "No: all "))
     assert facts["eight_x_answer"].endswith(
         "judged here on HalfCheetah alone, the same tasks and seeds, its claims computed again "
-        "over them with Holm over that family; its declared verdicts, over its 4 tasks, are "
-        "the claims section's above."
+        "over them with Holm over that family; its declared verdicts, over its 4 tasks, are in "
+        '"The paper\'s claims, tested" above.'
     )
     assert facts["eight_x_worst"].startswith("HalfCheetah: ")
     assert "| HalfCheetah |" in facts["eight_x_worst"]
