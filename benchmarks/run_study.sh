@@ -9,6 +9,12 @@
 # since its store was written; a trial no longer planned stays on disk).
 # To stop it: kill the driver, `pkill -TERM -f "robench run $SUITE_FILE"` (a background job
 # ignores SIGINT); it stops its workers, this script commits what is done and exits.
+# Finished trials go into commits of their own, kept. The mid-trial checkpoints go into one
+# commit on top, which the next round replaces while no other branch holds it: a checkpoint
+# is rewritten every few minutes and is deleted once its trial finishes, so stacking each
+# version would make a day's study carry hundreds of MB of history that no one reads (and a
+# submission has a size limit); the history keeps each finished trial once and only the
+# newest checkpoints.
 set -u
 cd "$(dirname "$0")/.."
 SUITE_FILE=$1
@@ -16,11 +22,21 @@ SUITE=$2
 FIRST=${3:-}
 ROBENCH=${ROBENCH:-.venv/bin/robench}
 STORE=results/reference
+CKPT="$STORE/$SUITE/.checkpoints"
+ROLLING="$SUITE: the mid-trial checkpoints"  # the subject of the commit the next one replaces
+replaceable() {  # HEAD is such a commit, and no branch but this one holds it
+  [ "$(git log -1 --format=%s 2>/dev/null)" = "$ROLLING" ] || return 1
+  [ "$(git for-each-ref --contains HEAD --format=x refs/heads | wc -l)" -le 1 ]
+}
 commit() {
-  git add -- "$STORE/$SUITE" 2>/dev/null || return 0
+  [ -d "$STORE/$SUITE" ] || return 0
+  if replaceable; then git reset -q HEAD~1; fi  # the files stay; its commit goes
   n=$(find "$STORE/$SUITE" -name DONE | wc -l)
-  git commit -q -m "$SUITE reproduction: $n trials done (committed as the run goes)" -- "$STORE/$SUITE" \
-    >/dev/null 2>&1 && echo "$(date -u +%H:%M:%S) committed $n trials"
+  git add -A -- "$STORE/$SUITE" ":(exclude)$CKPT" 2>/dev/null
+  git commit -q -m "$SUITE reproduction: $n trials done (committed as the run goes)" \
+    -- "$STORE/$SUITE" ":(exclude)$CKPT" >/dev/null 2>&1 && echo "$(date -u +%H:%M:%S) committed $n trials"
+  git add -A -- "$CKPT" 2>/dev/null
+  git commit -q -m "$ROLLING" -- "$CKPT" >/dev/null 2>&1 || true
 }
 run() {
   "$ROBENCH" run "$SUITE_FILE" --results "$STORE" --workers "${WORKERS:-2}" \

@@ -77,6 +77,46 @@ def test_a_foreign_or_corrupt_checkpoint_is_refused():
         checkpoint.loads(data[: len(data) // 2])
 
 
+def _older_dumps(state) -> bytes:
+    """A checkpoint as the first format wrote it: uncompressed, the JSON a numpy string."""
+    import io
+
+    buf = io.BytesIO()
+    meta = json.dumps({"format": checkpoint.FORMAT, **state["meta"]})
+    np.savez(buf, meta=np.array(meta), **state["arrays"])
+    return buf.getvalue()
+
+
+def _a_state(rows: int) -> dict:
+    rng = np.random.default_rng(0)
+    curve = [{"iteration": i, "env_steps": 16_000 * i, "return_mean": float(rng.normal()),
+              "entropy": float(rng.normal()), "kl": float(rng.random())}
+             for i in range(rows)]  # fmt: skip
+    flat = rng.normal(size=10_000)
+    return {
+        "meta": {"trial_id": "abc", "source_hash": "v1", "rows": curve},
+        "arrays": {"flat": flat, "adam_m": flat / 7, "adam_v": flat**2},
+    }
+
+
+def test_an_older_checkpoint_loads_the_same_and_the_new_one_is_smaller():
+    """The JSON as UTF-8 bytes in a deflated archive: the same state back, bit for bit, from
+    either encoding, in a file of at most half the old size once the curve dominates."""
+    state = _a_state(rows=2000)
+    new, old = checkpoint.dumps(state), _older_dumps(state)
+    a, b = checkpoint.loads(new, "abc", "v1"), checkpoint.loads(old, "abc", "v1")
+    assert a["meta"] == b["meta"] and a["meta"]["rows"] == state["meta"]["rows"]
+    for name, value in state["arrays"].items():
+        assert a["arrays"][name].tobytes() == value.tobytes() == b["arrays"][name].tobytes()
+    assert len(new) < len(old) / 2, (len(new), len(old))
+
+
+def test_a_non_ascii_meta_round_trips():
+    state = _a_state(rows=1)
+    state["meta"]["note"] = "k = 21 · 10⁶ env steps"
+    assert checkpoint.loads(checkpoint.dumps(state))["meta"]["note"] == "k = 21 · 10⁶ env steps"
+
+
 SUITE = {
     "name": "ckpt",
     "tasks": ["hopper"],

@@ -7,11 +7,17 @@ state (:meth:`robench.method.Method.state_dict`), the counters and the curve row
 trial restored from it continues exactly as the uninterrupted trial would have (tested for
 every method, bit for bit).
 
-The file is an ``.npz`` of arrays plus one JSON string: no pickle, so a damaged or foreign
-file can be refused, never executed. It names the trial id and the source hash
-(:func:`robench.trial.source_hash`) of the code that wrote it; :func:`loads` refuses any other:
-a checkpoint costs minutes, so resuming under other bytes is not worth the risk, while a
-finished result is judged by its declared versions (:mod:`robench.versions`).
+The file is a compressed ``.npz`` of arrays plus one JSON document, stored as its UTF-8
+bytes: no pickle, so a damaged or foreign file can be refused, never executed. Studies commit
+their checkpoints as they run, so the size is paid on every commit: the JSON (the curve rows
+so far, most of the file) stored as a numpy string costs four bytes a character and does not
+compress, while UTF-8 bytes in a deflated archive cost a fraction of one. A file written the
+older way (uncompressed, the JSON as a numpy string) loads the same.
+
+A checkpoint names the trial id and the source hash (:func:`robench.trial.source_hash`) of
+the code that wrote it; :func:`loads` refuses any other: a checkpoint costs minutes, so
+resuming under other bytes is not worth the risk, while a finished result is judged by its
+declared versions (:mod:`robench.versions`).
 """
 
 from __future__ import annotations
@@ -35,8 +41,16 @@ def dumps(state: dict[str, Any]) -> bytes:
     """Serialise a state of :func:`robench.ppo.trainer.train` (``arrays`` + JSON ``meta``)."""
     arrays = {k: np.asarray(v) for k, v in state["arrays"].items() if v is not None}
     buf = io.BytesIO()
-    np.savez(buf, meta=np.array(json.dumps({"format": FORMAT, **state["meta"]})), **arrays)
+    meta = json.dumps({"format": FORMAT, **state["meta"]}).encode()
+    np.savez_compressed(buf, meta=np.frombuffer(meta, dtype=np.uint8), **arrays)
     return buf.getvalue()
+
+
+def _meta(stored: np.ndarray) -> object:
+    """The JSON document of a checkpoint: UTF-8 bytes, or a numpy string (the older files)."""
+    if stored.dtype == np.uint8:
+        return json.loads(stored.tobytes().decode())
+    return json.loads(str(stored))
 
 
 def loads(data: bytes, trial_id: str | None = None, source_hash: str | None = None) -> dict:
@@ -44,7 +58,7 @@ def loads(data: bytes, trial_id: str | None = None, source_hash: str | None = No
     or belongs to another trial or to other code."""
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
+            meta = _meta(z["meta"])
             arrays = {k: z[k].copy() for k in z.files if k != "meta"}
     except Exception as exc:  # a zip, npy or JSON error: all mean "not a checkpoint"
         raise CheckpointError(f"not a robench checkpoint ({type(exc).__name__})") from None
