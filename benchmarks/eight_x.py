@@ -228,6 +228,37 @@ if __name__ == "__main__":
     raise SystemExit(subprocess.run(worst_command(args.workers), check=False).returncode)
 
 
+POLICY = "policy.npz"
+
+
+def kept_policies(store: Path) -> tuple[int, int]:
+    """How many of a store's finished trials kept their policy, of how many finished."""
+    done = [d.parent for d in store.glob("*/DONE")]
+    return sum((d / POLICY).exists() for d in done), len(done)
+
+
+def policies_sentence(without: dict[str, Path], kept: dict[str, Path]) -> str:
+    """Which stores can be evaluated again without retraining (``kept``, the stores committed
+    with their policies) and which cannot (``without``): the worst case over the box exists
+    only for a trial whose policy does. Each labelled by its name on the page."""
+
+    def counts(stores: dict[str, Path]) -> str:
+        return ", ".join(f"{name} {k} of {n}" for name, (k, n) in
+                         ((name, kept_policies(s)) for name, s in stores.items()))  # fmt: skip
+
+    missing = {name: s for name, s in without.items() if kept_policies(s)[0] == 0}
+    if not missing:
+        return f"Every store here keeps its policies ({counts({**without, **kept})})."
+    names = list(missing)
+    names = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+    return (
+        f"The worst case over the box of {names} cannot be computed without retraining: "
+        f"{'its' if len(missing) == 1 else 'their'} trials' policies were not committed (the "
+        f"policies kept, of the finished trials: {counts(missing)}). The stores committed "
+        f"since keep theirs ({counts(kept)}), so any question asked of them later needs none."
+    )
+
+
 def _planned_tasks(store: Path) -> int:
     """How many tasks a store's plan (its suite.json) holds."""
     import json

@@ -35,8 +35,17 @@ import robench  # noqa: F401  first: it pins the numeric kernels before numpy lo
 import numpy as np
 import pandas as pd
 from arms import UOR, num
-from eight_x import budget_answer, eight_x_block, planned_trials, verdict_changes  # noqa: F401
+from eight_x import (  # noqa: F401
+    EIGHT_X_STORE,
+    EIGHT_X_SUITE,
+    budget_answer,
+    eight_x_block,
+    planned_trials,
+    policies_sentence,
+    verdict_changes,
+)
 from learned import learned_markdown
+from tuned_arm import STORE as TUNED_STORE
 from tuned_arm import tuned_block
 
 from robench.folder import DONE, TRIAL_JSON
@@ -495,6 +504,11 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f["claims_blind_half"] = blind_half_sentence(report)
     f["eight_x"], eight = eight_x_block(figures)
     f.update(eight)
+    f.update(eight_x_status(EIGHT_X_STORE, EIGHT_X_SUITE))
+    without = {"the study at 10⁶": STORE, "its budget arm": BUDGET_STORE,
+               "its round-size arm": ROUND_STORE}  # fmt: skip
+    kept = {"budget-8x": EIGHT_X_STORE, "tuned-hopper": TUNED_STORE}
+    f["policies_kept"] = policies_sentence(without, kept)
     f["tuned"], tuned = tuned_block()
     f.update(tuned)
     f["curves"] = curves_block(report)
@@ -529,13 +543,13 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     f.update(selection)
     complete = f["study_state"] == f["budget_state"] == f["round_state"] == "complete"
     f["status_reading"] = (
-        "Every measured number in the tables below is of these finished trials"
+        "Every measured number of these three studies is of their finished trials"
         if complete
-        else "While a study runs, every measured number in the tables below is of the trials "
-        "finished so far"
+        else "While a study runs, every measured number of it is of the trials finished so far"
     ) + (
         "; the paper's values, the learning anchor and the advantage-rule table's other stores "
-        "are the three exceptions named above."
+        "are the three exceptions named above. The eight-times-budget study and the tuned arm "
+        "are stores of their own, and each section gives its state."
     )
     f["status_rerun"] = (
         "All three stores are complete: `robench run suites/reduced.yaml --results "
@@ -567,6 +581,16 @@ def facts(figures: Path | None = None) -> dict[str, str]:
     k1, k21 = ess_limit(1), ess_limit(21)
     f["ess_limit_k1"], f["ess_limit_k21"] = f"{k1:.2f}", f"{k21:.3f}"
     return f
+
+
+def eight_x_status(store: Path, suite_file: Path) -> dict[str, str]:
+    """The eight-times-budget study's cost, as the status gives the reduced study's: its
+    worker-hours, env steps and training rates (``eight_x_*``), of its finished trials."""
+    names = ("worker_hours", "env_steps", "rate", "rates")
+    if not list(store.glob("*/DONE")):
+        return {f"eight_x_{k}": "–" for k in names}
+    report = build_report(store, aggregate=False)
+    return status_facts(report, store, "eight_x", planned_trials(suite_file))
 
 
 def strip_heading(block: str) -> str:

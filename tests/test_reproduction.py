@@ -336,3 +336,83 @@ def test_the_complete_study_is_judged_and_compared_on_the_same_tasks(tmp_path, m
     )
     assert facts["eight_x_worst"].startswith("HalfCheetah: ")
     assert "| HalfCheetah |" in facts["eight_x_worst"]
+
+
+def github_slug(heading: str) -> str:
+    """The anchor GitHub gives a heading: lower case, punctuation dropped, spaces to hyphens."""
+    text = re.sub(r"[^\w\- ]", "", heading.strip().lower())
+    return text.replace(" ", "-")
+
+
+def test_github_slug_by_hand():
+    assert github_slug("The paper's claims, tested") == "the-papers-claims-tested"
+    assert github_slug("The round-size arm: does k = 21 reach its target?") == (
+        "the-round-size-arm-does-k--21-reach-its-target"
+    )
+
+
+def test_every_link_within_the_page_lands_on_a_heading():
+    page = up.DOC.read_text()
+    slugs = {github_slug(h) for h in re.findall(r"^#+ (.+)$", page, flags=re.M)}
+    links = set(re.findall(r"\]\(#([^)]+)\)", page))
+    assert links, "the page links none of its sections"
+    assert not links - slugs, f"links to no heading: {sorted(links - slugs)}"
+
+
+def test_the_fourth_edition_keeps_the_third_in_git_and_lists_its_corrections():
+    """The page names the commit that holds the third edition as it last stood (that commit's
+    page says so), lists the seven corrections and points to the two disclosed changes."""
+    import subprocess
+
+    text = up.TEMPLATE.read_text()
+    assert "(fourth edition)" in text.splitlines()[2]
+    (commit,) = re.findall(r"`git show ([0-9a-f]{7,40}):docs/REPRODUCTION.md`", text)
+    third = subprocess.run(["git", "show", f"{commit}:docs/REPRODUCTION.md"], cwd=up.ROOT,
+                           capture_output=True, text=True, check=True).stdout  # fmt: skip
+    assert "(third edition)" in third.splitlines()[2]
+    corrections = text.split("**What this edition corrects.**")[1].split("changed after")[0]
+    assert re.findall(r"^(\d+)\. \*\*", corrections, flags=re.M) == [str(i) for i in range(1, 8)]
+    assert "](#two-statistics-mended-after-the-results-were-seen)" in text
+
+
+def _store_with(tmp_path: Path, name: str, done: int, policies: int) -> Path:
+    store = tmp_path / name
+    for i in range(done):
+        (store / f"t{i}").mkdir(parents=True)
+        (store / f"t{i}" / "DONE").touch()
+        if i < policies:
+            (store / f"t{i}" / "policy.npz").write_bytes(b"x")
+    (store / "t-running").mkdir(parents=True)  # no DONE: not counted
+    (store / "t-running" / "policy.npz").write_bytes(b"x")
+    return store
+
+
+def test_the_policies_sentence_counts_finished_trials_that_kept_their_policy(tmp_path):
+    import eight_x
+
+    old = _store_with(tmp_path, "old", done=3, policies=0)
+    arm = _store_with(tmp_path, "arm", done=2, policies=0)
+    new = _store_with(tmp_path, "new", done=4, policies=4)
+    assert eight_x.kept_policies(new) == (4, 4) and eight_x.kept_policies(old) == (0, 3)
+    said = eight_x.policies_sentence({"the old study": old, "its arm": arm}, {"new": new})
+    assert said.startswith("The worst case over the box of the old study and its arm cannot be")
+    assert "the old study 0 of 3, its arm 0 of 2" in said and "(new 4 of 4)" in said
+    kept_all = eight_x.policies_sentence({"the old study": new}, {"new": new})
+    assert kept_all == "Every store here keeps its policies (the old study 4 of 4, new 4 of 4)."
+
+
+def test_the_eight_x_cost_is_the_finished_trials_own(tmp_path):
+    """Worker-hours, env steps and rates of the study's finished trials, from their records:
+    the page's figures equal the sums over trial.json by hand."""
+    import json
+
+    records = [json.loads(p.read_text()) for p in up.EIGHT_X_STORE.glob("*/trial.json")
+               if (p.parent / "DONE").exists()]  # fmt: skip
+    facts = up.eight_x_status(up.EIGHT_X_STORE, up.EIGHT_X_SUITE)
+    hours = sum(r["train_seconds"] + r["eval_seconds"] for r in records) / 3600
+    assert facts["eight_x_worker_hours"] == f"{hours:.1f}"
+    steps = sum(r["env_steps"] for r in records)
+    assert facts["eight_x_env_steps"] == f"{steps / 1e6:.0f} × 10⁶"
+    train = sum(r["train_seconds"] for r in records)
+    assert facts["eight_x_rate"] == f"{steps / train:,.0f}"
+    assert up.eight_x_status(tmp_path, up.EIGHT_X_SUITE)["eight_x_rate"] == "–"  # none done
