@@ -1,4 +1,4 @@
-"""docs/REPRODUCTION.md (the third edition) and docs/reproduction-first-edition.md (the
+"""docs/REPRODUCTION.md (the fourth edition) and docs/reproduction-first-edition.md (the
 first, a record) state exactly what the committed stores report, the page's template types no
 figure of its own, and the second edition stays as a record."""
 
