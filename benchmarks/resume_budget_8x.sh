@@ -2,8 +2,10 @@
 # Resume the eight-times-budget study (suites/budget-8x.yaml) where the last session left it,
 # with the code it started with: a worktree at its fixed commit, holding the store as main has
 # it (finished trials, their policies and the mid-trial checkpoints, whose key is that
-# commit's source hash), its own .venv from the lock, then benchmarks/run_study.sh in the
-# background, Half Cheetah first. The store's commits go to the branch `study`; merge it into
+# commit's source hash), its own .venv from the lock, then this checkout's
+# benchmarks/run_study.sh in the background on it (STUDY_ROOT), Half Cheetah first: the trials
+# run the fixed commit's code, and the store is committed by today's rule, which keeps only
+# the newest checkpoints in the history. The store's commits go to the branch `study`; merge it into
 # main to land them (`git merge study` from main).
 #   benchmarks/resume_budget_8x.sh [WORKTREE]      (default ../study)
 # DRY=1 prepares the worktree and its store and stops before installing and running.
@@ -36,6 +38,6 @@ if [ -n "${DRY:-}" ]; then
   exit 0
 fi
 test -x .venv/bin/robench || make install
-nohup setsid benchmarks/run_study.sh suites/budget-8x.yaml budget-8x task=half-cheetah \
+STUDY_ROOT=$PWD nohup setsid "$MAIN/benchmarks/run_study.sh" suites/budget-8x.yaml budget-8x task=half-cheetah \
   > /tmp/budget-8x.log 2>&1 < /dev/null &
 echo "budget-8x resumed in $PWD (log: /tmp/budget-8x.log)"

@@ -4,7 +4,9 @@
 # minutes and a rerun (here or from a clone) resumes from what is committed.
 #   benchmarks/run_study.sh SUITE_FILE SUITE_NAME [FIRST_FILTER]
 # FIRST_FILTER (an --only filter, e.g. task=hopper,task=half-cheetah) runs those trials first.
-# Environment: ROBENCH, WORKERS (2), EVERY (seconds between commits, 300), ONLY (an --only
+# Environment: STUDY_ROOT (the checkout to run in, default this script's: a worktree at a
+# study's fixed commit runs its trials with its own code and this commit rule), ROBENCH,
+# WORKERS (2), EVERY (seconds between commits, 300), ONLY (an --only
 # filter: run those trials and stop), REPLACE (1: --replace, when the suite file gained trials
 # since its store was written; a trial no longer planned stays on disk).
 # To stop it: kill the driver, `pkill -TERM -f "robench run $SUITE_FILE"` (a background job
@@ -16,7 +18,7 @@
 # submission has a size limit); the history keeps each finished trial once and only the
 # newest checkpoints.
 set -u
-cd "$(dirname "$0")/.."
+cd "${STUDY_ROOT:-$(dirname "$0")/..}"
 SUITE_FILE=$1
 SUITE=$2
 FIRST=${3:-}

@@ -102,3 +102,20 @@ def test_a_finished_study_leaves_no_checkpoint_in_its_history(repo):
     assert commits_touching(repo, CKPT) == []  # each version was replaced, the last by none
     tree = git(repo, "ls-tree", "-r", "--name-only", "HEAD").splitlines()
     assert {"results/reference/x/t1/DONE", "results/reference/x/t2/DONE"} <= set(tree)
+
+
+def test_it_runs_and_commits_in_the_checkout_study_root_names(repo, tmp_path):
+    """The resume scripts run today's commit rule on a worktree at a study's fixed commit: the
+    script elsewhere, the trials and commits in STUDY_ROOT."""
+    elsewhere = tmp_path / "main" / "benchmarks"
+    elsewhere.mkdir(parents=True)
+    shutil.copy(ROOT / "benchmarks" / "run_study.sh", elsewhere)
+    (repo / "benchmarks" / "run_study.sh").unlink()  # not the study's own copy
+    git(repo, "commit", "-q", "-am", "no script of its own")
+    full = {**os.environ, "EVERY": "1", "ROBENCH": "./fake-robench", "STUDY_ROOT": str(repo),
+            "FINISH": "1"}  # fmt: skip
+    cmd = ["bash", str(elsewhere / "run_study.sh"), "suites/x.yaml", "x"]
+    out = subprocess.run(cmd, cwd=tmp_path, env=full, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    tree = git(repo, "ls-tree", "-r", "--name-only", "HEAD").splitlines()
+    assert "results/reference/x/t2/DONE" in tree
