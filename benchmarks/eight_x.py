@@ -228,12 +228,11 @@ if __name__ == "__main__":
     raise SystemExit(subprocess.run(worst_command(args.workers), check=False).returncode)
 
 
-POLICY = "policy.npz"
-
-
 def kept_policies(store: Path) -> tuple[int, int]:
     """How many of a store's finished trials kept their policy, of how many finished."""
-    done = [d.parent for d in store.glob("*/DONE")]
+    from robench.folder import DONE, POLICY
+
+    done = [d.parent for d in store.glob(f"*/{DONE}")]
     return sum((d / POLICY).exists() for d in done), len(done)
 
 
