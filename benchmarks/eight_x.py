@@ -196,16 +196,35 @@ def worst_block(report, planned: int, scope: str = "") -> str:
     header, body = worst_rows(table)
     lines = []
     for task in report.tasks:
-        search = table[(table.task == task) & (table.how == "search")]
-        best = search.loc[search["fresh"].idxmax()]
+        ours = table[table.task == task]
+        least = "; ".join(_least_bad(ours[ours.how == how], how) for how in ("search", "mesh"))
+        search = ours[ours.how == "search"]
         ratio = (search["fresh"] / search["worst10"]).agg(["min", "max"])
         lines.append(
-            f"{task_label(task)}: {method_label(best.method)}"
-            f"{'' if pd.isna(best.train_k) else f' (k = {best.train_k:g})'}'s worst case is "
-            f"the least bad ({best.fresh:.0f}). The worst found, re-run, is "
+            f"{task_label(task)}: {least}. The worst found by the search, re-run, is "
             f"{ratio['min']:.2f} to {ratio['max']:.2f} times the in-range worst 10%."
         )
     return " ".join(lines) + "\n\n" + md_table(header, body)  # the table a paragraph of its own
+
+
+def _least_bad(rows: pd.DataFrame, how: str) -> str:
+    """Which method's worst case (one estimate, ``how``) is least bad, and whether the 95%
+    intervals over seeds separate it from the next."""
+
+    def name(r) -> str:
+        return method_label(r.method) + ("" if pd.isna(r.train_k) else f" (k = {r.train_k:g})")
+
+    ranked = rows.sort_values("fresh", ascending=False)
+    best = ranked.iloc[0]
+    text = f"by the {how}, {name(best)}'s worst case is the least bad ({best.fresh:.0f})"
+    if len(ranked) > 1:
+        nxt = ranked.iloc[1]
+        text += (
+            f", within the interval of the next, {name(nxt)} ({nxt.fresh:.0f})"
+            if best.lo <= nxt.hi
+            else f", its interval clear of the next, {name(nxt)} ({nxt.fresh:.0f})"
+        )
+    return text
 
 
 def worst_command(workers: int = 1) -> list[str]:
@@ -215,17 +234,6 @@ def worst_command(workers: int = 1) -> list[str]:
     robench_bin = str(Path(sys.executable).with_name("robench"))
     return [robench_bin, "evaluate", str(EIGHT_X_STORE), *WORST_PROTOCOL,
             "--workers", str(workers), "--format", "csv"]  # fmt: skip
-
-
-if __name__ == "__main__":
-    import argparse
-    import subprocess
-
-    parser = argparse.ArgumentParser(description="The worst case of every finished trial.")
-    parser.add_argument("step", choices=["worst"])
-    parser.add_argument("--workers", type=int, default=1)
-    args = parser.parse_args()
-    raise SystemExit(subprocess.run(worst_command(args.workers), check=False).returncode)
 
 
 def kept_policies(store: Path) -> tuple[int, int]:
@@ -271,3 +279,14 @@ def planned_trials(suite_file: Path) -> int:
     from robench.study.suite import load_suite
 
     return len(load_suite(suite_file).trials)
+
+
+if __name__ == "__main__":
+    import argparse
+    import subprocess
+
+    parser = argparse.ArgumentParser(description="The worst case of every finished trial.")
+    parser.add_argument("step", choices=["worst"])
+    parser.add_argument("--workers", type=int, default=1)
+    args = parser.parse_args()
+    raise SystemExit(subprocess.run(worst_command(args.workers), check=False).returncode)

@@ -260,6 +260,27 @@ def test_a_task_whose_trials_are_all_done_is_shown_before_the_study():
     assert "interim" in text and "Holm" in text and "{" not in text
 
 
+def test_the_least_bad_worst_case_says_whether_the_intervals_separate_it():
+    import eight_x
+
+    rows = pd.DataFrame([
+        {"method": "dr-g", "train_k": np.nan, "fresh": 10.0, "lo": 8.0, "hi": 12.0},
+        {"method": "db-uor", "train_k": 1.0, "fresh": 20.0, "lo": 15.0, "hi": 25.0},
+        {"method": "df-uor", "train_k": 21.0, "fresh": 5.0, "lo": 4.0, "hi": 6.0},
+    ])  # fmt: skip
+    assert eight_x._least_bad(rows, "mesh") == (
+        "by the mesh, DB-UOR (k = 1)'s worst case is the least bad (20), its interval clear "
+        "of the next, DR-G (10)"
+    )
+    rows.loc[1, "lo"] = 11.0  # now inside DR-G's [8, 12]
+    assert eight_x._least_bad(rows, "search").endswith(
+        "least bad (20), within the interval of the next, DR-G (10)"
+    )
+    assert eight_x._least_bad(rows.iloc[[2]], "mesh") == (
+        "by the mesh, DF-UOR (k = 21)'s worst case is the least bad (5)"
+    )
+
+
 def test_the_budget_answer_names_each_verdict_that_moved():
     """The eight-times-budget study's one sentence, by hand on two crafted claims tables: the
     rows they share, and each whose verdict after Holm differs between the budgets."""

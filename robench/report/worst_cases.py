@@ -65,7 +65,19 @@ def worst_case_table(report, seed: int = 0, n_resamples: int = 2000) -> pd.DataF
                          "fresh": float(x.mean()), "lo": lo, "hi": hi,
                          "found": float(g["found"].mean()),
                          "worst10": float(np.nanmean(g["worst10"]))})  # fmt: skip
-    return pd.DataFrame(rows)
+    out = pd.DataFrame(rows)
+    # the report's order (its suite's), so that the table reads method by method rather than
+    # in the order the trials' folders happen to list
+    rank = {c: {v: i for i, v in enumerate(o)}
+            for c, o in (("task", report.tasks), ("method", report.methods))}  # fmt: skip
+    keys = pd.DataFrame({
+        "task": out["task"].map(rank["task"]).fillna(len(rank["task"])),
+        "how": out["how"].map({"mesh": 0, "search": 1}).fillna(2),
+        "method": out["method"].map(rank["method"]).fillna(len(rank["method"])),
+        "train_k": out["train_k"],
+    })  # fmt: skip
+    order = keys.sort_values(list(keys.columns), kind="stable").index
+    return out.loc[order].reset_index(drop=True)
 
 
 def _protocol(definition: dict) -> str:
