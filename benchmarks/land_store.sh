@@ -7,9 +7,10 @@
 # finished), and commits them here in one commit. A trial folder this checkout
 # already holds finished is left as it is: it may carry evaluations made since
 # (`robench evaluate` writes beside a trial, never over its own files).
-# Why not `git merge`: the study's branch holds a commit for every few minutes of the run, each
-# with the mid-trial checkpoints of its moment, so its history weighs many times what the
-# store does; copying lands the store's state alone.
+# Why not `git merge`: it would put the branch's commits here, its rolling checkpoint commit
+# among them, which the run can then no longer replace (another branch holds it), so each later
+# round would stack another version of the checkpoints in the history; copying lands the
+# store's state alone, and the study's branch is deleted once its run has ended.
 set -euo pipefail
 [ $# -eq 2 ] || { echo "usage: $0 WORKTREE STORE" >&2; exit 2; }
 cd "$(dirname "$0")/.."

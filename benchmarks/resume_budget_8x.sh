@@ -7,7 +7,7 @@
 # run the fixed commit's code, and the store is committed by today's rule, which keeps only
 # the newest checkpoints in the history. The store's commits go to the branch `study`; land the
 # store on main by copying (`benchmarks/land_store.sh ../study results/reference/budget-8x`),
-# not by merging the branch, whose history holds the checkpoints of every commit of the run.
+# not by merging the branch (the script says why).
 #   benchmarks/resume_budget_8x.sh [WORKTREE]      (default ../study)
 # DRY=1 prepares the worktree and its store and stops before installing and running.
 # Stop it with SIGTERM: pkill -TERM -f "robench run suites/budget-8x.yaml"

@@ -6,8 +6,8 @@
 # (each method's study continues), the tuned suite written from the studies' best values, and
 # benchmarks/run_study.sh on it. The store's commits go to the branch `tuned`; land the store
 # on main by copying (`benchmarks/land_store.sh ../tuned results/reference/tuned-hopper`, and
-# its suites/tuned-hopper.yaml), not by merging the branch, whose history holds the checkpoints
-# of every commit of the run.
+# its suites/tuned-hopper.yaml), not by merging the branch (the
+# script says why).
 #   benchmarks/resume_tuned_arm.sh [WORKTREE]      (default ../tuned)
 # DRY=1 prepares the worktree and its store and stops before installing and running.
 # Stop it with SIGTERM: pkill -TERM -f "tuned_arm.py tune"; pkill -TERM -f "robench run suites/tuned-hopper.yaml"
