@@ -37,5 +37,6 @@ if git diff --cached --quiet -- "$STORE"; then
   exit 0
 fi
 total=$(find "$STORE" -name DONE | wc -l)
-git commit -q -m "$(basename "$STORE"): $added finished trials landed from the study's worktree ($total done)" -- "$STORE"
-echo "landed $added trials ($total done) in $STORE"
+[ "$added" -eq 1 ] && s= || s=s
+git commit -q -m "$(basename "$STORE"): $added finished trial$s landed from the study's worktree ($total done)" -- "$STORE"
+echo "landed $added trial$s ($total done) in $STORE"
