@@ -260,6 +260,23 @@ def test_a_task_whose_trials_are_all_done_is_shown_before_the_study():
     assert "interim" in text and "Holm" in text and "{" not in text
 
 
+def test_a_worst_case_row_stays_when_another_tasks_trials_join_and_rows_keep_suite_order():
+    import eight_x
+
+    from robench.report.worst_cases import worst_case_table
+
+    whole = worst_case_table(build_report(eight_x.EIGHT_X_STORE, aggregate=False))
+    alone = worst_case_table(
+        build_report(eight_x.EIGHT_X_STORE, tasks=["half-cheetah"], aggregate=False)
+    )
+    assert len(alone) == 12 and set(alone.task) == {"half-cheetah"}
+    mine = whole[whole.task == "half-cheetah"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(mine, alone)  # its bootstrap draws are its own
+    order = list(alone.method.drop_duplicates())
+    assert order == ["dr-u", "dr-g", "db-uor", "df-uor"]  # the suite's, not the folders'
+    assert list(alone.how) == ["mesh"] * 6 + ["search"] * 6
+
+
 def test_the_least_bad_worst_case_says_whether_the_intervals_separate_it():
     import eight_x
 

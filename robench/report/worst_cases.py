@@ -31,6 +31,7 @@ def worst_case_table(report, seed: int = 0, n_resamples: int = 2000) -> pd.DataF
     worst 10%) and ``found`` (the search's own value, mean over seeds); empty when no trial
     of the report was evaluated so."""
     from robench import metrics
+    from robench.stats import aggregate
     from robench.study.scoring import stored_runs
 
     planned = report.planned
@@ -49,9 +50,8 @@ def worst_case_table(report, seed: int = 0, n_resamples: int = 2000) -> pd.DataF
             })  # fmt: skip
     if not records:
         return pd.DataFrame()
-    frame = pd.DataFrame(records)
+    frame = _in_report_order(pd.DataFrame(records), report)
     rows = []
-    rng = np.random.default_rng(seed)
     for (task, how), group in frame.groupby(["task", "how"], sort=False):
         common = Counter(group["key"]).most_common(1)[0][0]
         group = group[group["key"] == common]
@@ -60,24 +60,29 @@ def worst_case_table(report, seed: int = 0, n_resamples: int = 2000) -> pd.DataF
             x = g["fresh"].to_numpy(np.float64)
             lo, hi = (np.nan, np.nan)
             if len(x) > 1:
+                # a stream of its own per row, so a row stays when other trials join the table
+                stream = aggregate._stream(seed, "worst", task, how, method, f"{k}")
+                rng = np.random.default_rng(stream)
                 _, lo, hi = metrics.bootstrap_ci(x, np.mean, n_resamples=n_resamples, rng=rng)
             rows.append({"task": task, "method": method, "train_k": k, "how": how, "n": len(x),
                          "fresh": float(x.mean()), "lo": lo, "hi": hi,
                          "found": float(g["found"].mean()),
                          "worst10": float(np.nanmean(g["worst10"]))})  # fmt: skip
-    out = pd.DataFrame(rows)
-    # the report's order (its suite's), so that the table reads method by method rather than
-    # in the order the trials' folders happen to list
-    rank = {c: {v: i for i, v in enumerate(o)}
-            for c, o in (("task", report.tasks), ("method", report.methods))}  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def _in_report_order(frame: pd.DataFrame, report) -> pd.DataFrame:
+    """The records by the report's tasks and methods (its suite's order), mesh before
+    search, then k: the table reads method by method, not in its trials' folder order."""
+
+    def rank(column: str, order) -> pd.Series:
+        return frame[column].map({v: i for i, v in enumerate(order)}).fillna(len(order))
+
     keys = pd.DataFrame({
-        "task": out["task"].map(rank["task"]).fillna(len(rank["task"])),
-        "how": out["how"].map({"mesh": 0, "search": 1}).fillna(2),
-        "method": out["method"].map(rank["method"]).fillna(len(rank["method"])),
-        "train_k": out["train_k"],
+        "task": rank("task", report.tasks), "how": rank("how", ("mesh", "search")),
+        "method": rank("method", report.methods), "k": frame["train_k"],
     })  # fmt: skip
-    order = keys.sort_values(list(keys.columns), kind="stable").index
-    return out.loc[order].reset_index(drop=True)
+    return frame.loc[keys.sort_values(list(keys.columns), kind="stable").index]
 
 
 def _protocol(definition: dict) -> str:
