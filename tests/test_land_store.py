@@ -7,14 +7,10 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from throwaway_git import commit_all, git
 
 ROOT = Path(__file__).resolve().parent.parent
 STORE = "results/reference/x"
-
-
-def git(repo: Path, *args: str) -> str:
-    return subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True,
-                          text=True).stdout.strip()  # fmt: skip
 
 
 def trial(store: Path, name: str, done: bool, policy: str = "p") -> None:
@@ -26,8 +22,6 @@ def trial(store: Path, name: str, done: bool, policy: str = "p") -> None:
 
 @pytest.fixture()
 def repos(tmp_path: Path) -> tuple[Path, Path]:
-    if shutil.which("git") is None:
-        pytest.fail("git is needed to test benchmarks/land_store.sh")
     main, study = tmp_path / "main", tmp_path / "study"
     (main / "benchmarks").mkdir(parents=True)
     shutil.copy(ROOT / "benchmarks" / "land_store.sh", main / "benchmarks")
@@ -48,11 +42,7 @@ def repos(tmp_path: Path) -> tuple[Path, Path]:
     (theirs / ".checkpoints" / "d.npz").write_text("new")
     (theirs / "suite.json").write_text('{"trials": {}}')
     (theirs / "optuna.db").write_text("db")
-    git(main, "init", "-q", "-b", "main")
-    git(main, "config", "user.email", "t@example.invalid")
-    git(main, "config", "user.name", "t")
-    git(main, "add", "-A")
-    git(main, "commit", "-q", "-m", "start")
+    commit_all(main, "main")
     return main, study
 
 

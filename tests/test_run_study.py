@@ -9,6 +9,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from throwaway_git import commit_all, git
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -33,25 +34,14 @@ fi
 CKPT = "results/reference/x/.checkpoints/t2.npz"
 
 
-def git(repo: Path, *args: str) -> str:
-    return subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True,
-                          text=True).stdout.strip()  # fmt: skip
-
-
 @pytest.fixture()
 def repo(tmp_path: Path) -> Path:
-    if shutil.which("git") is None:
-        pytest.fail("git is needed to test benchmarks/run_study.sh")
     repo = tmp_path / "repo"
     (repo / "benchmarks").mkdir(parents=True)
     shutil.copy(ROOT / "benchmarks" / "run_study.sh", repo / "benchmarks")
     (repo / "fake-robench").write_text(FAKE)
     (repo / "fake-robench").chmod(0o755)
-    git(repo, "init", "-q", "-b", "study")
-    git(repo, "config", "user.email", "t@example.invalid")
-    git(repo, "config", "user.name", "t")
-    git(repo, "add", "-A")
-    git(repo, "commit", "-q", "-m", "start")
+    commit_all(repo, "study")
     return repo
 
 
